@@ -1,0 +1,43 @@
+"""The ``gazeintent`` command line: one typer app, commands registered from small modules.
+
+Each module in :data:`COMMAND_MODULES` defines ``register(app, bench)`` and adds its commands to the
+main app or to the ``bench`` group. Argument parsing lives here at the edge; the work is done by
+plain functions that take a config.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import typer
+
+__all__ = ["COMMAND_MODULES", "app", "main"]
+
+COMMAND_MODULES: tuple[str, ...] = (
+    # foundation
+    # predictors (sessions, training, evaluation, benchmarks)
+    # actuators (benchmarks)
+)
+
+app = typer.Typer(
+    name="gazeintent",
+    help="Gaze-based intention prediction for cooperative handheld robots.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+bench = typer.Typer(help="Benchmarks that print JSON (medians and percentiles, with a raw reference).", no_args_is_help=True)
+app.add_typer(bench, name="bench")
+
+
+def _register_all() -> None:
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).register(app, bench)
+
+
+_register_all()
+
+
+def main() -> None:
+    """Entry point of the ``gazeintent`` script."""
+    app()

@@ -1,0 +1,284 @@
+"""The typed messages of the bus (DESIGN §3).
+
+Every message is a frozen pydantic v2 model that forbids unknown fields and carries a
+:class:`Header`. The wire encoding is JSON (``model_dump_json``); the Zenoh encoding is
+``application/json`` with the schema name (``Header.schema_``) as its schema.
+
+Frames: ``surface`` is the task screen plane in mm (origin top-left, x right, y down);
+``world`` is the motion-capture frame in metres.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Annotated, ClassVar, Literal, Self
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema, model_validator
+
+__all__ = [
+    "MESSAGE_TYPES",
+    "GazeSample",
+    "HandlePose",
+    "Header",
+    "Intent",
+    "JointCommand",
+    "JointState",
+    "Message",
+    "MotionGoal",
+    "TaskEvent",
+    "TaskObject",
+    "TaskState",
+]
+
+Probability = Annotated[float, Field(ge=0.0, le=1.0)]
+
+
+def _null_to_nan(value: object) -> object:
+    return math.nan if value is None else value
+
+
+#: A coordinate that is NaN when unknown. JSON has no NaN, so the wire carries ``null``.
+NanFloat = Annotated[
+    float,
+    BeforeValidator(_null_to_nan),
+    WithJsonSchema({"anyOf": [{"type": "number"}, {"type": "null"}], "description": "null (NaN) when unknown"}),
+]
+Vec3 = tuple[float, float, float]
+
+
+class Header(BaseModel):
+    """Identifies a message on the wire.
+
+    ``schema`` names the message class and its version (``"gazeintent.GazeSample/1"``); ``seq``
+    counts per publisher from 0 so receivers see drops as gaps; ``source`` is the publishing node's
+    id; ``stamp_ns`` is the publisher's wall clock (``time.time_ns()``) when it sent the message.
+    """
+
+    model_config = ConfigDict(
+        frozen=True, extra="forbid", validate_by_name=True, validate_by_alias=True, serialize_by_alias=True
+    )
+
+    schema_: str = Field(alias="schema")
+    seq: int = Field(ge=0)
+    source: str
+    stamp_ns: int = Field(ge=0)
+
+
+class Message(BaseModel):
+    """Base of every bus message: frozen, no unknown fields, a header."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=True)
+
+    SCHEMA: ClassVar[str] = "gazeintent.Message/1"
+
+    header: Header
+
+    @classmethod
+    def make(cls, *, seq: int = 0, source: str = "local", stamp_ns: int | None = None, **fields: object) -> Self:
+        """Build a message with a header filled in for this class (``stamp_ns`` defaults to now)."""
+        header = Header(
+            schema_=cls.SCHEMA, seq=seq, source=source, stamp_ns=time.time_ns() if stamp_ns is None else stamp_ns
+        )
+        return cls(header=header, **fields)
+
+    @model_validator(mode="after")
+    def _schema_matches(self) -> Message:
+        if self.header.schema_ != self.SCHEMA:
+            raise ValueError(f"header.schema is {self.header.schema_!r}, expected {self.SCHEMA!r}")
+        return self
+
+
+class GazeSample(Message):
+    """One gaze sample in the surface frame.
+
+    ``t_device`` is the tracker's own clock in s (never overwritten); ``t_host`` is when the host
+    received it, in s (wall clock). ``x_mm``/``y_mm`` are NaN when the gaze is lost (``valid`` false).
+    The optional gaze ray (``origin_m`` in m, ``direction`` a unit vector) is in the world frame.
+    """
+
+    SCHEMA: ClassVar[str] = "gazeintent.GazeSample/1"
+
+    t_device: float
+    t_host: float
+    x_mm: NanFloat
+    y_mm: NanFloat
+    valid: bool
+    confidence: Probability = 1.0
+    eye: Literal["left", "right", "both", "simulated"] = "both"
+    origin_m: Vec3 | None = None
+    direction: Vec3 | None = None
+
+    @model_validator(mode="after")
+    def _finite_when_valid(self) -> GazeSample:
+        if self.valid and not (math.isfinite(self.x_mm) and math.isfinite(self.y_mm)):
+            raise ValueError("a valid gaze sample needs finite x_mm and y_mm (send valid=false when lost)")
+        if not (math.isfinite(self.t_device) and math.isfinite(self.t_host)):
+            raise ValueError("t_device and t_host must be finite")
+        return self
+
+
+class HandlePose(Message):
+    """Pose of the robot's handle in the world frame: position in m, orientation as a unit quaternion."""
+
+    SCHEMA: ClassVar[str] = "gazeintent.HandlePose/1"
+
+    t: float
+    position_m: Vec3
+    orientation_xyzw: tuple[float, float, float, float]
+
+    @model_validator(mode="after")
+    def _unit_quaternion(self) -> HandlePose:
+        norm = math.sqrt(sum(c * c for c in self.orientation_xyzw))
+        if not math.isfinite(norm) or abs(norm - 1.0) > 1e-3:
+            raise ValueError(f"orientation_xyzw must be a unit quaternion (norm {norm:.6f})")
+        if not all(math.isfinite(c) for c in self.position_m):
+            raise ValueError("position_m must be finite")
+        return self
+
+
+class TaskEvent(Message):
+    """An action of the user's hand (or of the task display), at time ``t`` in s.
+
+    ``object`` is the stock id for ``pick``, the target id for ``place``/``reject``; ``piece`` is the
+    stock id handled by ``place``/``reject``/``rotate``.
+    """
+
+    SCHEMA: ClassVar[str] = "gazeintent.TaskEvent/1"
+
+    t: float
+    action: Literal["pick", "place", "reject", "rotate", "trigger_down", "trigger_up"]
+    object: str | None = None
+    piece: str | None = None
+
+
+class TaskObject(BaseModel):
+    """One object of the block-copy task, its centre in the surface frame (mm).
+
+    ``kind`` is the pattern type (a stock piece of kind k fits a target of kind k); ``orientation``
+    counts quarter turns (0..3) — a target's is the one a placed piece must have.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    id: str
+    role: Literal["stock", "target"]
+    kind: int = Field(ge=0)
+    x_mm: float
+    y_mm: float
+    state: Literal["available", "held", "used", "open", "done"]
+    orientation: int = Field(default=0, ge=0, le=3)
+
+    @model_validator(mode="after")
+    def _state_fits_role(self) -> TaskObject:
+        allowed = {"stock": {"available", "held", "used"}, "target": {"open", "done"}}[self.role]
+        if self.state not in allowed:
+            raise ValueError(f"a {self.role} object cannot be {self.state!r} (allowed: {sorted(allowed)})")
+        return self
+
+
+class TaskState(Message):
+    """The whole task at time ``t`` (s): objects, the held piece, the phase.
+
+    ``episode_start`` is the time of the last completed action (s): the current pick or place
+    episode began then.
+    """
+
+    SCHEMA: ClassVar[str] = "gazeintent.TaskState/1"
+
+    t: float
+    objects: tuple[TaskObject, ...]
+    held: str | None
+    phase: Literal["pick", "place", "done"]
+    episode_start: float
+    held_orientation: int = Field(default=0, ge=0, le=3)
+
+
+class Intent(Message):
+    """A prediction: P(chosen) per candidate object for the current ``phase``.
+
+    ``window_end`` is the time (s, device clock) of the newest gaze sample used; ``compute_us`` the
+    time the predictor took for this update, in µs.
+    """
+
+    SCHEMA: ClassVar[str] = "gazeintent.Intent/1"
+
+    t: float
+    phase: Literal["pick", "place"]
+    predictor: str
+    probabilities: dict[str, Probability]
+    top: str | None
+    window_end: float
+    compute_us: float = Field(ge=0.0)
+
+    @model_validator(mode="after")
+    def _top_is_candidate(self) -> Intent:
+        if self.top is not None and self.top not in self.probabilities:
+            raise ValueError(f"top {self.top!r} is not among the probabilities")
+        return self
+
+
+class MotionGoal(Message):
+    """Where the behaviour wants the robot's tip: a target on the surface (mm) or the crouch pose."""
+
+    SCHEMA: ClassVar[str] = "gazeintent.MotionGoal/1"
+
+    t: float
+    mode: str = Field(min_length=1, description="the behaviour's mode: follow, rebel, random, or a plugin's own")
+    kind: Literal["target", "crouch"]
+    object: str | None = None
+    target_mm: tuple[float, float] | None = None
+    reason: Literal["threshold", "timeout", "no_candidates", "stale_intent", "shutdown"]
+
+    @model_validator(mode="after")
+    def _target_has_point(self) -> MotionGoal:
+        if self.kind == "target" and self.target_mm is None:
+            raise ValueError("a target goal needs target_mm")
+        return self
+
+
+class _Joints(Message):
+    t: float
+    q: tuple[float, ...]
+    names: tuple[str, ...]
+
+    @model_validator(mode="after")
+    def _one_angle_per_name(self) -> _Joints:
+        if len(self.q) != len(self.names):
+            raise ValueError(f"{len(self.q)} angles for {len(self.names)} joint names")
+        if not all(math.isfinite(v) for v in self.q):
+            raise ValueError("joint angles must be finite")
+        return self
+
+
+class JointCommand(_Joints):
+    """Joint angle goals in rad, one per joint in URDF joint order (``names``)."""
+
+    SCHEMA: ClassVar[str] = "gazeintent.JointCommand/1"
+
+    reachable: bool = True
+
+
+class JointState(_Joints):
+    """Measured joint angles in rad, one per joint in URDF joint order, and the driver's health.
+
+    ``ok`` is false while the driver cannot talk to every servo; ``faults`` says what is wrong.
+    """
+
+    SCHEMA: ClassVar[str] = "gazeintent.JointState/1"
+
+    ok: bool = True
+    torque_on: bool = False
+    faults: tuple[str, ...] = ()
+
+
+MESSAGE_TYPES: tuple[type[Message], ...] = (
+    GazeSample,
+    HandlePose,
+    TaskEvent,
+    TaskState,
+    Intent,
+    MotionGoal,
+    JointCommand,
+    JointState,
+)

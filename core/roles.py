@@ -1,0 +1,289 @@
+"""The plugin API: one abstract base class per role, and what the host hands to a plugin.
+
+A plugin is a class. It declares a pydantic ``Params`` model (its config section is validated
+against it: an unknown key or a wrong type stops start-up naming the key) and is constructed as
+``Plugin(params, context)``. The node that hosts it calls the methods below from the node's own
+thread, never from a Zenoh callback, so a plugin may take its time without blocking the bus.
+
+Roles (DESIGN §4): gaze sources, predictors, behaviours, kinematics, motor drivers.
+"""
+
+from __future__ import annotations
+
+import logging
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from pathlib import Path
+from threading import Event
+from typing import ClassVar, Literal, Protocol
+
+import numpy as np
+import numpy.typing as npt
+from pydantic import BaseModel, ConfigDict
+
+from gazeintent.frames import SurfacePose
+from gazeintent.messages import GazeSample, HandlePose, Intent, MotionGoal, TaskState
+
+__all__ = [
+    "ROLES",
+    "Behaviour",
+    "DriverState",
+    "GazeOutput",
+    "GazeSource",
+    "IKSolution",
+    "JointSpec",
+    "Kinematics",
+    "MotorDriver",
+    "Plugin",
+    "PluginParams",
+    "PluginContext",
+    "Prediction",
+    "Predictor",
+    "Role",
+]
+
+Role = Literal["gaze", "predictor", "behaviour", "kinematics", "driver"]
+ROLES: tuple[Role, ...] = ("gaze", "predictor", "behaviour", "kinematics", "driver")
+
+FloatArray = npt.NDArray[np.float64]
+
+
+class PluginParams(BaseModel):
+    """Base of every plugin's ``Params``: unknown keys are an error, values are validated."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+@dataclass(frozen=True)
+class PluginContext:
+    """What the host gives a plugin besides its params.
+
+    :param node: id of the hosting node (e.g. ``"predictor"``), also the message ``source``.
+    :param namespace: the bus namespace, e.g. ``"gazeintent/default"``.
+    :param surface: where the task surface lies in the world frame.
+    :param data_dir: a folder the plugin may use for caches (trained models); created on demand.
+    :param seed: the run's seed, for plugins that draw random numbers (None: unseeded).
+    :param log: the logger to report through.
+    """
+
+    node: str
+    namespace: str = "gazeintent/default"
+    surface: SurfacePose = field(default_factory=SurfacePose)
+    data_dir: Path = field(default_factory=lambda: Path.home() / ".cache" / "gazeintent")
+    seed: int | None = None
+    log: logging.Logger = field(default_factory=lambda: logging.getLogger("gazeintent"))
+
+
+class Plugin:
+    """Base of every plugin class.
+
+    Subclasses override ``Params`` with their own pydantic model (a subclass of :class:`PluginParams`).
+    """
+
+    Params: ClassVar[type[PluginParams]] = PluginParams
+
+    def __init__(self, params: PluginParams, context: PluginContext) -> None:
+        self.params = params
+        self.context = context
+
+    def stats(self) -> dict[str, float | int | str]:
+        """Numbers for the end-of-run summary (e.g. a simulator's ground-truth match rate)."""
+        return {}
+
+
+# ---------------------------------------------------------------------------------------------
+# gaze sources
+
+
+class GazeOutput(Protocol):
+    """Where a gaze source sends what it produces; the gaze node publishes it on the bus."""
+
+    def gaze(
+        self,
+        *,
+        t_device: float,
+        x_mm: float,
+        y_mm: float,
+        valid: bool,
+        confidence: float = 1.0,
+        eye: Literal["left", "right", "both", "simulated"] = "both",
+        origin_m: tuple[float, float, float] | None = None,
+        direction: tuple[float, float, float] | None = None,
+    ) -> None:
+        """Publish one gaze sample (surface frame, mm; device clock t in s)."""
+
+    def task_event(
+        self,
+        *,
+        t: float,
+        action: Literal["pick", "place", "reject", "rotate", "trigger_down", "trigger_up"],
+        object: str | None = None,
+        piece: str | None = None,
+    ) -> None:
+        """Publish one task event (a simulated hand's action), wall clock t in s."""
+
+    def handle_pose(
+        self, *, t: float, position_m: tuple[float, float, float], orientation_xyzw: tuple[float, float, float, float]
+    ) -> None:
+        """Publish the handle's pose in the world frame (for sources that simulate the hand too)."""
+
+
+class GazeSource(Plugin, ABC):
+    """Produces gaze samples (and, for simulators, task events and handle poses).
+
+    ``run`` blocks in the gaze node's thread until ``stop`` is set or the source is exhausted; it
+    returns normally in both cases. A tracker that disappears is reported through the context's
+    log and retried; it does not raise.
+    """
+
+    @abstractmethod
+    def run(self, out: GazeOutput, stop: Event) -> None:
+        """Produce samples into ``out`` until ``stop`` is set (or the source ends)."""
+
+    def on_task_state(self, state: TaskState) -> None:  # noqa: B027 - optional hook, no-op by default
+        """Observe the task's state (a simulated participant plans with it). Called from the node thread."""
+
+    def on_goal(self, goal: MotionGoal) -> None:  # noqa: B027 - optional hook, no-op by default
+        """Observe where the robot's tip is going (a simulated participant may adapt to it)."""
+
+    def finished(self) -> bool:
+        """True when the source has nothing more to give (a simulator that solved the task)."""
+        return False
+
+
+# ---------------------------------------------------------------------------------------------
+# predictors
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """A predictor's answer for the current candidates.
+
+    :param phase: ``"pick"`` or ``"place"``.
+    :param probabilities: candidate object id → P(chosen), each in [0, 1].
+    :param window_end: device time (s) of the newest gaze sample in the window.
+    """
+
+    phase: Literal["pick", "place"]
+    probabilities: dict[str, float]
+    window_end: float
+
+
+class Predictor(Plugin, ABC):
+    """Turns gaze into P(chosen) per candidate object.
+
+    The predictor node calls ``on_task_state`` whenever the task changes and ``on_gaze`` on every
+    sample, in order; ``on_gaze`` returns a :class:`Prediction` when one is due (at the model rate)
+    and None otherwise (not due yet, or no candidates).
+    """
+
+    @abstractmethod
+    def on_task_state(self, state: TaskState) -> None:
+        """Take the new candidate set (objects, phase, held piece)."""
+
+    @abstractmethod
+    def on_gaze(self, sample: GazeSample) -> Prediction | None:
+        """Add one sample; return a prediction if one is due."""
+
+
+# ---------------------------------------------------------------------------------------------
+# behaviours
+
+
+class Behaviour(Plugin, ABC):
+    """Decides where the tip goes from the latest Intent and TaskState (DESIGN §8).
+
+    ``decide`` is called on every Intent and on a timer (so stale intent is noticed); it returns a
+    goal, which the node publishes when it differs from the previous one.
+    """
+
+    mode: ClassVar[str] = "behaviour"
+
+    @abstractmethod
+    def decide(self, now: float, intent: Intent | None, state: TaskState | None) -> MotionGoal:
+        """Return the goal for time ``now`` (s, wall clock)."""
+
+
+# ---------------------------------------------------------------------------------------------
+# kinematics
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    """One joint of the robot, in URDF order: limits in rad and rad/s."""
+
+    name: str
+    lower_rad: float
+    upper_rad: float
+    max_velocity_rad_s: float
+
+
+@dataclass(frozen=True)
+class IKSolution:
+    """An inverse-kinematics answer.
+
+    :param q: joint angles in rad, shape (n_joints,), URDF order, always within limits.
+    :param reachable: False when the target could not be met and ``q`` is the closest feasible pose.
+    :param error: remaining pointing error (rad) or position error (m), per the solver's mode.
+    :param iterations: solver iterations used.
+    """
+
+    q: FloatArray
+    reachable: bool
+    error: float
+    iterations: int
+
+
+class Kinematics(Plugin, ABC):
+    """Maps a MotionGoal to joint angles for the robot it describes."""
+
+    @property
+    @abstractmethod
+    def joints(self) -> tuple[JointSpec, ...]:
+        """The robot's actuated joints in URDF order."""
+
+    @abstractmethod
+    def crouch(self) -> FloatArray:
+        """The retreat pose, shape (n_joints,), rad."""
+
+    @abstractmethod
+    def solve(self, goal: MotionGoal, handle: HandlePose | None, q_prev: FloatArray) -> IKSolution:
+        """Joint angles that point the tip at ``goal`` (or crouch), warm-started from ``q_prev``.
+
+        ``handle`` is the latest handle pose (None: use the nominal pose from the params). Never
+        raises for an unreachable target: returns the closest feasible pose with ``reachable=False``.
+        """
+
+
+# ---------------------------------------------------------------------------------------------
+# motor drivers
+
+
+@dataclass(frozen=True)
+class DriverState:
+    """What a driver reads back: angles in rad (URDF order), health, and faults in words."""
+
+    q: FloatArray
+    ok: bool
+    torque_on: bool
+    faults: tuple[str, ...] = ()
+
+
+class MotorDriver(Plugin, ABC):
+    """Drives the servos. ``open`` before use, ``close`` always (it turns torque off)."""
+
+    @abstractmethod
+    def open(self, joints: tuple[JointSpec, ...], crouch: FloatArray) -> DriverState:
+        """Connect, enforce limits, enable torque holding the present position; return the state."""
+
+    @abstractmethod
+    def write(self, q: FloatArray) -> None:
+        """Command goal angles (rad, URDF order); the driver clamps to limits and velocity."""
+
+    @abstractmethod
+    def read(self) -> DriverState:
+        """Present angles and health."""
+
+    @abstractmethod
+    def close(self) -> None:
+        """Go to crouch if possible, then torque off and release the port. Safe to call twice."""
