@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-__all__ = ["SurfacePose"]
+__all__ = ["SurfacePose", "nominal_handle_pose"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -58,3 +58,33 @@ class SurfacePose(BaseModel):
         d = np.asarray(p_world_m, dtype=float) - np.asarray(self.origin_m, dtype=float)
         xy = self.rotation[:, :2].T @ d * 1000.0
         return float(xy[0]), float(xy[1])
+
+
+def nominal_handle_pose(
+    surface: SurfacePose, aim_mm: tuple[float, float], *, height_m: float = 0.30, back_m: float = 0.12
+) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+    """A plausible pose of the handle while its user points the robot at ``aim_mm``.
+
+    The handle frame has +x forward (the tip's direction at zero joint angles) and +z up. The user
+    holds it ``height_m`` above the surface and ``back_m`` towards themselves (surface +y) from the
+    aim point, with +x pointing at the aim point. Used by the simulated participant for its
+    HandlePose stream and by kinematics when no pose has arrived.
+
+    :returns: (position in m, unit quaternion x, y, z, w), both in the world frame.
+    """
+    from scipy.spatial.transform import Rotation
+
+    rot = surface.rotation
+    up = -rot[:, 2]
+    towards_user = rot[:, 1]
+    aim = surface.to_world(*aim_mm)
+    position = aim + up * height_m + towards_user * back_m
+    x_h = aim - position
+    x_h /= np.linalg.norm(x_h)
+    z_h = up - (up @ x_h) * x_h
+    z_h /= np.linalg.norm(z_h)
+    y_h = np.cross(z_h, x_h)
+    quat = Rotation.from_matrix(np.column_stack([x_h, y_h, z_h])).as_quat()
+    p = (float(position[0]), float(position[1]), float(position[2]))
+    q = (float(quat[0]), float(quat[1]), float(quat[2]), float(quat[3]))
+    return p, q

@@ -1,0 +1,1 @@
+"""gazeintent package."""
