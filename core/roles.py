@@ -26,6 +26,7 @@ from gazeintent.messages import GazeSample, HandlePose, Intent, MotionGoal, Task
 
 __all__ = [
     "ROLES",
+    "FloatArray",
     "Behaviour",
     "DriverState",
     "GazeOutput",

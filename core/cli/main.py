@@ -15,6 +15,10 @@ __all__ = ["COMMAND_MODULES", "app", "main"]
 
 COMMAND_MODULES: tuple[str, ...] = (
     # foundation
+    "gazeintent.cli.run_cmd",
+    "gazeintent.cli.plugins_cmd",
+    "gazeintent.cli.schema_cmd",
+    "gazeintent.cli.topics_cmd",
     # predictors (sessions, training, evaluation, benchmarks)
     # actuators (benchmarks)
 )

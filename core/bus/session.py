@@ -1,0 +1,289 @@
+"""The typed bus: a Zenoh session that publishes and receives validated messages.
+
+A :class:`Bus` wraps one Zenoh session. Publishers know their topic (key, message class, policy)
+and stamp every message with a header (schema, per-publisher ``seq``, source, wall clock).
+Subscriptions never run user code on Zenoh's threads: the Zenoh callback only puts the raw sample
+into an :class:`Inbox`, and the owner's thread decodes and dispatches it with :meth:`Inbox.drain`.
+A payload that is not JSON, not valid for the topic's message class, or of another schema is
+dropped and counted per topic (:attr:`Bus.invalid`), with at most one log line per topic per
+second. Gaps in ``seq`` per (topic, source) are counted as drops (:attr:`Bus.dropped`).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import queue
+import threading
+import time
+from collections import defaultdict
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Generic, TypeVar
+
+import zenoh
+
+from gazeintent.bus.codec import DecodeError, decode, encode, encoding_for
+from gazeintent.bus.topics import Topic
+from gazeintent.config import BusConfig
+from gazeintent.messages import Message
+
+__all__ = ["Bus", "BusError", "Inbox", "Publisher", "zenoh_config"]
+
+log = logging.getLogger("gazeintent.bus")
+M = TypeVar("M", bound=Message)
+
+_CONGESTION = {"drop": zenoh.CongestionControl.DROP, "block": zenoh.CongestionControl.BLOCK}
+_PRIORITY = {
+    "real_time": zenoh.Priority.REAL_TIME,
+    "data_high": zenoh.Priority.DATA_HIGH,
+    "data": zenoh.Priority.DATA,
+}
+
+
+class BusError(RuntimeError):
+    """The bus could not be opened or used; the message says which setting to look at."""
+
+
+def zenoh_config(settings: BusConfig) -> zenoh.Config:
+    """Build the Zenoh config for ``settings`` (json5 file first, then our keys on top)."""
+    try:
+        conf = zenoh.Config.from_file(str(settings.zenoh_config)) if settings.zenoh_config else zenoh.Config()
+    except Exception as err:
+        raise BusError(f"bus.zenoh_config {settings.zenoh_config}: cannot load it: {err}") from None
+    conf.insert_json5("mode", json.dumps(settings.mode))
+    conf.insert_json5("scouting/multicast/enabled", json.dumps(settings.multicast_scouting))
+    conf.insert_json5("listen/endpoints", json.dumps(list(settings.listen)))
+    conf.insert_json5("connect/endpoints", json.dumps(list(settings.connect)))
+    return conf
+
+
+@dataclass
+class _Raw:
+    topic: Topic[Message]
+    payload: bytes
+    encoding: str
+    handler: Callable[[Any], None]
+
+
+class Inbox:
+    """A queue of raw samples filled from Zenoh threads and drained by one owner thread."""
+
+    def __init__(self, bus: Bus) -> None:
+        self._bus = bus
+        self._queue: queue.SimpleQueue[_Raw | None] = queue.SimpleQueue()
+
+    def put(self, raw: _Raw) -> None:
+        """Enqueue (called on Zenoh's threads; never blocks)."""
+        self._queue.put(raw)
+
+    def wake(self) -> None:
+        """Wake a thread waiting in :meth:`drain`."""
+        self._queue.put(None)
+
+    def drain(self, timeout_s: float) -> int:
+        """Wait up to ``timeout_s`` for a sample, then decode and dispatch all that are queued.
+
+        :returns: the number of messages dispatched.
+        """
+        try:
+            item = self._queue.get(timeout=timeout_s)
+        except queue.Empty:
+            return 0
+        handled = 0
+        while True:
+            if item is not None:
+                message = self._bus._decode(item.topic, item.payload, item.encoding)
+                if message is not None:
+                    item.handler(message)
+                    handled += 1
+            try:
+                item = self._queue.get_nowait()
+            except queue.Empty:
+                return handled
+
+
+class Publisher(Generic[M]):
+    """Publishes messages of one topic with this publisher's header (seq counts from 0)."""
+
+    def __init__(self, bus: Bus, topic: Topic[M], source: str) -> None:
+        self.topic = topic
+        self.source = source
+        self.key = topic.full_key(bus.namespace)
+        self._seq = 0
+        self._lock = threading.Lock()
+        self._encoding = zenoh.Encoding(encoding_for(topic.message))
+        self._publisher = bus.session.declare_publisher(
+            self.key,
+            encoding=self._encoding,
+            congestion_control=_CONGESTION[topic.congestion],
+            priority=_PRIORITY[topic.priority],
+            express=topic.express,
+        )
+        self.published = 0
+        self.latest: M | None = None
+
+    def publish(self, **fields: Any) -> M:
+        """Build a message of the topic's class from ``fields``, stamp it, send it, and return it."""
+        with self._lock:
+            message = self.topic.message.make(seq=self._seq, source=self.source, **fields)
+            self._seq += 1
+        self.send(message)
+        return message
+
+    def send(self, message: M) -> None:
+        """Send an already built message (its header is kept as is)."""
+        self._publisher.put(encode(message))
+        self.published += 1
+        self.latest = message
+
+    def undeclare(self) -> None:
+        """Release the Zenoh publisher."""
+        self._publisher.undeclare()
+
+
+class Bus:
+    """One Zenoh session and the typed operations of gazeintent on it."""
+
+    def __init__(self, settings: BusConfig | None = None) -> None:
+        self.settings = settings or BusConfig()
+        self.namespace = self.settings.namespace
+        try:
+            self.session = zenoh.open(zenoh_config(self.settings))
+        except BusError:
+            raise
+        except Exception as err:
+            raise BusError(
+                f"cannot open the Zenoh session (mode {self.settings.mode}, listen {list(self.settings.listen)}, "
+                f"connect {list(self.settings.connect)}): {err}. Check bus.listen/bus.connect, or whether the "
+                "port is already in use."
+            ) from None
+        self.invalid: dict[str, int] = defaultdict(int)
+        self.invalid_reasons: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+        self.dropped: dict[str, int] = defaultdict(int)
+        self.received: dict[str, int] = defaultdict(int)
+        self._last_seq: dict[tuple[str, str], int] = {}
+        self._last_log: dict[str, float] = {}
+        self._count_lock = threading.Lock()
+        self._entities: list[Any] = []
+        self._closed = False
+
+    # -- publishing ---------------------------------------------------------------------------
+
+    def publisher(self, topic: Topic[M], source: str) -> Publisher[M]:
+        """A publisher of ``topic`` stamping messages with ``source``."""
+        pub = Publisher(self, topic, source)
+        self._entities.append(pub)
+        return pub
+
+    # -- receiving ----------------------------------------------------------------------------
+
+    def subscribe(self, topic: Topic[M], inbox: Inbox, handler: Callable[[M], None], *, fetch_latest: bool = True) -> None:
+        """Deliver every valid ``topic`` message to ``handler`` on the inbox owner's thread.
+
+        For latched topics with ``fetch_latest``, the current value is also fetched from the
+        topic's queryable at once, so a node that starts late gets it without waiting.
+        """
+        key = topic.full_key(self.namespace)
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            inbox.put(_Raw(topic, sample.payload.to_bytes(), str(sample.encoding), handler))  # type: ignore[arg-type]
+
+        self._entities.append(self.session.declare_subscriber(key, on_sample))
+        if topic.latched and fetch_latest:
+
+            def on_reply(reply: zenoh.Reply) -> None:
+                if reply.ok is not None:
+                    on_sample(reply.ok)
+
+            self.session.get(key, on_reply, timeout=2.0)
+
+    def subscribe_raw(self, key: str, callback: Callable[[zenoh.Sample], None]) -> None:
+        """Subscribe to any key expression (absolute) without decoding; for introspection tools."""
+        self._entities.append(self.session.declare_subscriber(key, callback))
+
+    def serve_latest(self, topic: Topic[M], current: Callable[[], M | None]) -> None:
+        """Answer queries on ``topic``'s key with ``current()`` (latched topics: late joiners)."""
+        key = topic.full_key(self.namespace)
+        encoding = zenoh.Encoding(encoding_for(topic.message))
+
+        def on_query(query: zenoh.Query) -> None:
+            value = current()
+            if value is not None:
+                query.reply(key, encode(value), encoding=encoding)
+
+        self._entities.append(self.session.declare_queryable(key, on_query))
+
+    def fetch(self, topic: Topic[M], timeout_s: float = 2.0) -> M | None:
+        """Query ``topic``'s queryable and return the first valid reply, or None (blocks)."""
+        key = topic.full_key(self.namespace)
+        for reply in self.session.get(key, timeout=timeout_s):
+            if reply.ok is not None:
+                message = self._decode(topic, reply.ok.payload.to_bytes(), str(reply.ok.encoding))  # type: ignore[arg-type]
+                if message is not None:
+                    return message
+        return None
+
+    def declare_health(self, node: str) -> None:
+        """Declare the liveliness token ``<namespace>/health/<node>`` for as long as the bus is open."""
+        self._entities.append(self.session.liveliness().declare_token(f"{self.namespace}/health/{node}"))
+
+    def alive(self, timeout_s: float = 1.0) -> list[str]:
+        """Names of the nodes whose liveliness tokens are visible now."""
+        prefix = f"{self.namespace}/health/"
+        names = []
+        for reply in self.session.liveliness().get(prefix + "*", timeout=timeout_s):
+            if reply.ok is not None:
+                names.append(str(reply.ok.key_expr).removeprefix(prefix))
+        return sorted(names)
+
+    # -- decoding and counting ----------------------------------------------------------------
+
+    def _decode(self, topic: Topic[M], payload: bytes, encoding: str) -> M | None:
+        try:
+            message = decode(payload, encoding, topic.message)
+        except DecodeError as err:
+            with self._count_lock:
+                self.invalid[topic.key] += 1
+                self.invalid_reasons[topic.key][err.reason] += 1
+                now = time.monotonic()
+                should_log = now - self._last_log.get(topic.key, -1e9) >= 1.0
+                if should_log:
+                    self._last_log[topic.key] = now
+            if should_log:
+                log.warning(
+                    "dropped an invalid message on %s (%s); %d invalid so far on this topic",
+                    topic.full_key(self.namespace),
+                    err,
+                    self.invalid[topic.key],
+                )
+            return None
+        stream = (topic.key, message.header.source)
+        with self._count_lock:
+            self.received[topic.key] += 1
+            last = self._last_seq.get(stream)
+            if last is not None and message.header.seq > last + 1:
+                self.dropped[topic.key] += message.header.seq - last - 1
+            if last is None or message.header.seq > last:
+                self._last_seq[stream] = message.header.seq
+        return message
+
+    # -- lifetime -----------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Undeclare everything and close the session. Safe to call twice."""
+        if self._closed:
+            return
+        self._closed = True
+        for entity in reversed(self._entities):
+            try:
+                entity.undeclare()
+            except Exception as err:  # closing must go on whatever one entity does
+                log.debug("undeclare failed: %s", err)
+        self.session.close()
+
+    def __enter__(self) -> Bus:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,112 @@
+"""``gazeintent run``: run the configured nodes with a live status line and a summary at the end."""
+
+from __future__ import annotations
+
+import json
+import signal
+import threading
+from types import FrameType
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.live import Live
+from rich.table import Table
+from rich.text import Text
+
+from gazeintent.bus.session import BusError
+from gazeintent.cli.common import ConfigOpt, SetOpt, fail, load, setup_logging, stderr
+from gazeintent.plugin_host import PluginError
+from gazeintent.runtime import Runtime, Status
+
+__all__ = ["register", "run"]
+
+
+def _status_text(s: Status) -> Text:
+    hz = f"{s.gaze_hz:5.1f} Hz" if s.gaze_hz is not None else "  -   Hz"
+    top = f"{s.top} p={s.top_p:.2f}" if s.top and s.top_p is not None else "-"
+    placed = "-" if s.placed is None else str(s.placed)
+    return Text.from_markup(
+        f"[bold]{s.elapsed_s:6.1f} s[/]  gaze {hz}  phase [cyan]{s.phase or '-'}[/]  placed {placed}  "
+        f"intent [green]{top}[/]  robot [magenta]{s.goal or '-'}[/]"
+    )
+
+
+def _summary_table(summary: dict[str, Any]) -> Table:
+    table = Table(title="gazeintent run", show_header=False, title_justify="left")
+    table.add_column(style="bold")
+    table.add_column()
+    match = summary.get("goal_matches_intention")
+    rows = [
+        ("ended", f"{summary['ended']} after {summary['duration_s']:.1f} s"),
+        ("plugins", ", ".join(f"{k}={v}" for k, v in summary["plugins"].items())),
+        ("gaze samples", summary["samples"]),
+        ("intents", summary["intents"]),
+        ("goals", summary["goals"]),
+        ("joint commands", summary["commands"]),
+        ("pieces placed", summary["placed"]),
+        ("task time", "-" if summary["task_time_s"] is None else f"{summary['task_time_s']:.1f} s"),
+        ("goal matched true intention", "-" if match is None else f"{100 * match:.1f} % of the time"),
+        ("invalid (per topic)", json.dumps(summary["invalid"]) if summary["invalid"] else "none"),
+        ("dropped (per topic)", json.dumps(summary["dropped"]) if summary["dropped"] else "none"),
+    ]
+    for name, value in rows:
+        table.add_row(name, "-" if value is None else str(value))
+    return table
+
+
+def run(
+    config: ConfigOpt = None,
+    set_: SetOpt = None,
+    nodes: Annotated[
+        str | None, typer.Option("--nodes", help="Comma-separated node kinds to run here, e.g. gaze,task.")
+    ] = None,
+    duration: Annotated[
+        float | None, typer.Option("--duration", min=0.0, help="Stop after this many seconds (default: when the task is done).")
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the summary as one JSON object, no status line.")] = False,
+    log_level: Annotated[str, typer.Option("--log-level", help="debug, info, warning or error.")] = "warning",
+) -> None:
+    """Run gazeintent: by default all five nodes in this process, a simulated participant solving the
+    block-copy task while the robot follows its predicted intention.
+
+    A status line shows the gaze rate, the task phase, the top intent and the robot's goal; at the
+    end a summary gives the counts, the invalid and dropped messages per topic and how often the
+    robot's goal matched the participant's true intention. Ctrl-C stops cleanly (the robot crouches
+    and its driver turns torque off).
+    """
+    setup_logging(log_level)
+    extra = [f"run.nodes={json.dumps([n.strip() for n in nodes.split(',') if n.strip()])}"] if nodes else []
+    cfg = load(config, set_, extra)
+    runtime = Runtime(cfg)
+    stop = threading.Event()
+
+    def on_signal(signum: int, frame: FrameType | None) -> None:
+        stop.set()
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    ended = "stopped"
+    try:
+        try:
+            runtime.start()
+        except (PluginError, BusError) as err:
+            fail(str(err))
+        if as_json or not stderr.is_terminal:
+            ended = runtime.wait(duration_s=duration, stop=stop)
+        else:
+            with Live(_status_text(runtime.status()), console=stderr, refresh_per_second=4, transient=False) as live:
+                ended = runtime.wait(duration_s=duration, stop=stop, on_status=lambda s: live.update(_status_text(s)))
+    finally:
+        runtime.stop()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    summary = runtime.summary(ended)
+    if as_json:
+        typer.echo(json.dumps(summary, default=str))
+    else:
+        Console().print(_summary_table(summary))
+
+
+def register(app: typer.Typer, bench: typer.Typer) -> None:
+    """Add ``run`` to the app."""
+    app.command("run")(run)

@@ -1,0 +1,63 @@
+"""The behaviour node: turns Intents into MotionGoals with a behaviour plugin (DESIGN §8).
+
+It decides on every Intent and on a timer (so stale intent sends the robot to crouch even when
+the predictor went silent), and publishes a goal whenever it differs from the previous one.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from gazeintent.bus.session import Bus
+from gazeintent.bus.topics import GOAL, INTENT, TASK_STATE
+from gazeintent.messages import Intent, MotionGoal, TaskState
+from gazeintent.nodes.base import Node
+from gazeintent.roles import Behaviour
+
+__all__ = ["BehaviourNode"]
+
+
+def _same(a: MotionGoal | None, b: MotionGoal) -> bool:
+    return a is not None and (a.kind, a.object, a.target_mm, a.reason) == (b.kind, b.object, b.target_mm, b.reason)
+
+
+class BehaviourNode(Node):
+    """Hosts one :class:`Behaviour`."""
+
+    kind = "behaviour"
+
+    def __init__(self, bus: Bus, behaviour: Behaviour, name: str, *, tick_hz: float = 20.0) -> None:
+        super().__init__(bus, tick_s=1.0 / tick_hz)
+        self.behaviour = behaviour
+        self.plugin_name = name
+        self.intent: Intent | None = None
+        self.state: TaskState | None = None
+        self.latest: MotionGoal | None = None
+        self.by_reason: dict[str, int] = {}
+
+    def setup(self) -> None:
+        self._pub = self.bus.publisher(GOAL, self.kind)
+        self.bus.subscribe(TASK_STATE, self.inbox, self._on_state)
+        self.bus.subscribe(INTENT, self.inbox, self._on_intent)
+
+    def _on_state(self, state: TaskState) -> None:
+        self.state = state
+        self._decide(time.time())
+
+    def _on_intent(self, intent: Intent) -> None:
+        self.intent = intent
+        self._decide(time.time())
+
+    def tick(self, now: float) -> None:
+        self._decide(now)
+
+    def _decide(self, now: float) -> None:
+        goal = self.behaviour.decide(now, self.intent, self.state)
+        if _same(self.latest, goal):
+            return
+        self.latest = self._pub.publish(**goal.model_dump(exclude={"header"}))
+        self.by_reason[f"{goal.kind}/{goal.reason}"] = self.by_reason.get(f"{goal.kind}/{goal.reason}", 0) + 1
+
+    def stats(self) -> dict[str, Any]:
+        return {**super().stats(), "goals": self._pub.published, "by_reason": dict(self.by_reason)}

@@ -1,0 +1,69 @@
+"""The task node: hosts the block-copy task model (DESIGN §6) and publishes its state.
+
+It generates the layout (seeded), publishes TaskState at start and after every change, answers
+queries on ``task/state`` so late joiners get the current state at once, and applies TaskEvents.
+An event the rules refuse (a pick of a used piece, a place with nothing held) is counted and
+logged, and the state stays as it was.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from gazeintent.bus.session import Bus
+from gazeintent.bus.topics import TASK_EVENT, TASK_STATE
+from gazeintent.messages import TaskEvent, TaskState
+from gazeintent.nodes.base import Node
+from gazeintent.task import BlockCopyTask, TaskLayoutParams, TaskRuleError, generate_layout
+
+__all__ = ["TaskNode"]
+
+
+class TaskNode(Node):
+    """Hosts the block-copy task."""
+
+    kind = "task"
+
+    def __init__(self, bus: Bus, params: TaskLayoutParams, *, seed: int | None, t0_s: float) -> None:
+        super().__init__(bus, tick_s=0.5)
+        self.plugin_name = "block-copy"
+        self.task = BlockCopyTask(generate_layout(params, seed), t0_s=t0_s)
+        self.refused = 0
+        self.applied = 0
+        self.state: TaskState | None = None
+        self.first_t: float | None = t0_s
+        self.done_t: float | None = None
+
+    def setup(self) -> None:
+        self._pub = self.bus.publisher(TASK_STATE, self.kind)
+        self.bus.serve_latest(TASK_STATE, lambda: self.state)
+        self.bus.subscribe(TASK_EVENT, self.inbox, self._on_event)
+        self._publish(self.first_t or 0.0)
+
+    def _publish(self, t: float) -> None:
+        self.state = self._pub.publish(**self.task.snapshot(t))
+
+    def _on_event(self, event: TaskEvent) -> None:
+        if event.action in ("trigger_down", "trigger_up"):
+            return
+        try:
+            recorded = self.task.apply(event.t, event.action, event.object, event.piece)
+        except TaskRuleError as err:
+            self.refused += 1
+            self.log.warning("refused task event %s %s/%s at t=%.3f: %s", event.action, event.object, event.piece, event.t, err)
+            return
+        if recorded:
+            self.applied += 1
+            self._publish(event.t)
+            if self.task.done and self.done_t is None:
+                self.done_t = event.t
+
+    def stats(self) -> dict[str, Any]:
+        return {
+            **super().stats(),
+            "applied": self.applied,
+            "refused": self.refused,
+            "placed": self.task.placed,
+            "done": self.task.done,
+            "task_time_s": None if self.done_t is None or self.first_t is None else self.done_t - self.first_t,
+        }

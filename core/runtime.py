@@ -1,0 +1,264 @@
+"""The runtime: builds the configured nodes with their plugins on one bus, runs them, stops them.
+
+A process runs the node kinds its config names (``run.nodes``), all on one Zenoh session. Nodes
+start in the order task → actuator → behaviour → predictor → gaze (consumers before producers,
+the task first so its queryable answers late joiners) and stop in the reverse order, the actuator
+last: it goes to its crouch pose and closes its driver. Stopping takes well under 2 s.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from gazeintent.bus.session import Bus
+from gazeintent.config import NODE_KINDS, Config
+from gazeintent.nodes.actuator import ActuatorNode
+from gazeintent.nodes.base import Node
+from gazeintent.nodes.behaviour import BehaviourNode
+from gazeintent.nodes.gaze import GazeNode
+from gazeintent.nodes.predictor import PredictorNode
+from gazeintent.nodes.task import TaskNode
+from gazeintent.plugin_host import PluginError, PluginHost
+from gazeintent.roles import PluginContext
+from gazeintent.task import TaskLayoutParams
+
+__all__ = ["Runtime", "Status"]
+
+log = logging.getLogger("gazeintent.runtime")
+
+START_ORDER = ("task", "actuator", "behaviour", "predictor", "gaze")
+SHUTDOWN_BUDGET_S = 2.0
+
+
+@dataclass(frozen=True)
+class Status:
+    """A snapshot for the live status line."""
+
+    elapsed_s: float
+    gaze_hz: float | None
+    phase: str | None
+    placed: int | None
+    top: str | None
+    top_p: float | None
+    goal: str | None
+
+
+class Runtime:
+    """Owns the bus, the plugin host and the nodes of one process.
+
+    :param config: the validated configuration.
+    :param host: the plugin host (a fresh one with entry points by default).
+    """
+
+    def __init__(self, config: Config, host: PluginHost | None = None) -> None:
+        self.config = config
+        self.host = host or PluginHost()
+        self.nodes: dict[str, Node] = {}
+        self.bus: Bus | None = None
+        self._started_at = 0.0
+        self._stopped_at: float | None = None
+        self._rate_mark: tuple[float, int] = (0.0, 0)
+        self._gaze_hz: float | None = None
+
+    # -- building -------------------------------------------------------------------------------
+
+    def _context(self, node: str) -> PluginContext:
+        return PluginContext(
+            node=node,
+            namespace=self.config.bus.namespace,
+            surface=self.config.surface,
+            data_dir=Path(self.config.run.data_dir),
+            seed=self.config.run.seed,
+            log=logging.getLogger(f"gazeintent.plugins.{node}"),
+        )
+
+    def _build(self, kind: str, bus: Bus) -> Node:
+        c = self.config
+        if kind == "task":
+            try:
+                params = TaskLayoutParams.model_validate(c.task.params)
+            except Exception as err:
+                raise PluginError(f"{c.source}: [task] params: {err}") from None
+            return TaskNode(bus, params, seed=c.run.seed, t0_s=time.time())
+        if kind == "gaze":
+            src = self.host.create("gaze", c.gaze.plugin, c.gaze.params, self._context("gaze"), "[gaze] params")
+            node: Node = GazeNode(bus, src)
+            node.plugin_name = c.gaze.plugin
+            return node
+        if kind == "predictor":
+            pred = self.host.create(
+                "predictor", c.predictor.plugin, c.predictor.params, self._context("predictor"), "[predictor] params"
+            )
+            return PredictorNode(bus, pred, c.predictor.plugin)
+        if kind == "behaviour":
+            beh = self.host.create(
+                "behaviour", c.behaviour.plugin, c.behaviour.params, self._context("behaviour"), "[behaviour] params"
+            )
+            return BehaviourNode(bus, beh, c.behaviour.plugin, tick_hz=c.behaviour.tick_hz)
+        if kind == "actuator":
+            a = c.actuator
+            kin = self.host.create(
+                "kinematics", a.kinematics, a.kinematics_params, self._context("actuator"), "[actuator] kinematics_params"
+            )
+            drv = self.host.create("driver", a.driver, a.params, self._context("actuator"), "[actuator] params")
+            return ActuatorNode(bus, kin, drv, (a.kinematics, a.driver), rate_hz=a.rate_hz)
+        raise PluginError(f"unknown node kind {kind!r}; known: {', '.join(NODE_KINDS)}")
+
+    def check_plugins(self) -> None:
+        """Fail early, before the bus opens, when a configured plugin name does not exist."""
+        c = self.config
+        wanted = set(c.run.nodes)
+        if "gaze" in wanted:
+            self.host.get("gaze", c.gaze.plugin)
+        if "predictor" in wanted:
+            self.host.get("predictor", c.predictor.plugin)
+        if "behaviour" in wanted:
+            self.host.get("behaviour", c.behaviour.plugin)
+        if "actuator" in wanted:
+            self.host.get("kinematics", c.actuator.kinematics)
+            self.host.get("driver", c.actuator.driver)
+
+    # -- running --------------------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Open the bus, build every configured node (validating its plugin params), start them."""
+        self.check_plugins()
+        self.host.configured(self.config)
+        # build everything before the bus opens a socket: a bad param fails fast and cleanly
+        self.bus = Bus(self.config.bus)
+        try:
+            for kind in START_ORDER:
+                if kind in self.config.run.nodes:
+                    self.nodes[kind] = self._build(kind, self.bus)
+            self._started_at = time.time()
+            for kind, node in self.nodes.items():
+                node.start()
+                self.host.node_started(kind, node.plugin_name)
+        except BaseException:
+            self.stop()
+            raise
+
+    def finished(self) -> bool:
+        """True when the local gaze source is done (a simulator that solved the task)."""
+        gaze = self.nodes.get("gaze")
+        return isinstance(gaze, GazeNode) and gaze.finished()
+
+    def wait(
+        self,
+        *,
+        duration_s: float | None,
+        stop: threading.Event,
+        on_status: Callable[[Status], None] | None = None,
+        status_period_s: float = 0.25,
+    ) -> str:
+        """Block until the duration passed, the task is done, or ``stop`` is set.
+
+        :returns: why it ended: ``"duration"``, ``"done"`` or ``"stopped"``.
+        """
+        deadline = None if duration_s is None else time.monotonic() + duration_s
+        while True:
+            if stop.wait(status_period_s):
+                return "stopped"
+            if on_status is not None:
+                on_status(self.status())
+            if deadline is not None and time.monotonic() >= deadline:
+                return "duration"
+            if self.config.run.stop_when_done and self.finished():
+                return "done"
+            if self.nodes and not any(n.running for n in self.nodes.values()):
+                return "stopped"
+
+    def stop(self) -> float:
+        """Stop the nodes (producers first, actuator last) and close the bus.
+
+        :returns: how long stopping took (s); over :data:`SHUTDOWN_BUDGET_S` is logged as a bug.
+        """
+        begin = time.monotonic()
+        for kind in reversed(START_ORDER):
+            node = self.nodes.get(kind)
+            if node is None:
+                continue
+            node.request_stop()
+            if not node.join(SHUTDOWN_BUDGET_S):
+                log.error("%s node did not stop within %.1f s", kind, SHUTDOWN_BUDGET_S)
+            self.host.node_stopped(kind, node.stats())
+        if self._stopped_at is None:
+            self._stopped_at = time.time()
+        if self.bus is not None:
+            self.bus.close()
+        took = time.monotonic() - begin
+        if took > SHUTDOWN_BUDGET_S:
+            log.error("shutdown took %.2f s (budget %.1f s)", took, SHUTDOWN_BUDGET_S)
+        return took
+
+    # -- reporting ------------------------------------------------------------------------------
+
+    def status(self) -> Status:
+        """What the status line shows now."""
+        now = time.time()
+        gaze = self.nodes.get("gaze")
+        if isinstance(gaze, GazeNode):
+            mark_t, mark_n = self._rate_mark
+            n = gaze.out.samples
+            if now - mark_t >= 1.0:
+                if mark_t:
+                    self._gaze_hz = (n - mark_n) / (now - mark_t)
+                self._rate_mark = (now, n)
+        task = self.nodes.get("task")
+        pred = self.nodes.get("predictor")
+        beh = self.nodes.get("behaviour")
+        state = task.state if isinstance(task, TaskNode) else (beh.state if isinstance(beh, BehaviourNode) else None)
+        intent = pred.latest if isinstance(pred, PredictorNode) else (beh.intent if isinstance(beh, BehaviourNode) else None)
+        goal = beh.latest if isinstance(beh, BehaviourNode) else None
+        goal_text = None
+        if goal is not None:
+            goal_text = f"{goal.mode}→{goal.object}" if goal.kind == "target" else f"crouch ({goal.reason})"
+        return Status(
+            elapsed_s=now - self._started_at,
+            gaze_hz=self._gaze_hz,
+            phase=state.phase if state else None,
+            placed=sum(1 for o in state.objects if o.role == "stock" and o.state == "used") if state else None,
+            top=intent.top if intent else None,
+            top_p=intent.probabilities.get(intent.top) if intent and intent.top else None,
+            goal=goal_text,
+        )
+
+    def summary(self, ended: str = "") -> dict[str, Any]:
+        """The end-of-run summary (the ``gazeintent run --json`` object)."""
+        stats = {kind: node.stats() for kind, node in self.nodes.items()}
+
+        def get(kind: str, key: str) -> Any:
+            return stats.get(kind, {}).get(key)
+
+        gaze_plugin = stats.get("gaze", {}).get("plugin", {})
+        bus = self.bus
+        end = self._stopped_at or time.time()
+        return {
+            "ended": ended,
+            "duration_s": round(end - self._started_at, 3) if self._started_at else 0.0,
+            "config": self.config.source,
+            "nodes": list(self.nodes),
+            "plugins": {kind: node.plugin_name for kind, node in self.nodes.items()},
+            "seed": self.config.run.seed,
+            "samples": get("gaze", "samples") if "gaze" in stats else get("predictor", "samples"),
+            "intents": get("predictor", "intents"),
+            "goals": get("behaviour", "goals"),
+            "commands": get("actuator", "commands"),
+            "placed": get("task", "placed") if "task" in stats else gaze_plugin.get("placed"),
+            "task_time_s": get("task", "task_time_s"),
+            "task_done": get("task", "done"),
+            "refused_events": get("task", "refused"),
+            "invalid": dict(bus.invalid) if bus else {},
+            "dropped": dict(bus.dropped) if bus else {},
+            "goal_matches_intention": gaze_plugin.get("goal_matches_intention"),
+            "unreachable_commands": get("actuator", "unreachable"),
+            "driver_faults": get("actuator", "driver_faults"),
+            "node_errors": {kind: s.get("errors", 0) for kind, s in stats.items()},
+            "stats": stats,
+        }

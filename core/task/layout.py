@@ -1,0 +1,162 @@
+"""Layout of the block-copy task: where the stock pieces and the pattern locations are (DESIGN §6).
+
+The paper's screen (40 inch, about 885 × 498 mm) is split into a stock area on the left and a
+workspace on the right. The workspace shows the model pattern: 24 locations on a grid, 4 kinds × 6,
+each with an orientation (quarter turns) a placed piece must match; 5 random ones start completed.
+
+How many stock pieces are on display at once? The paper's hard case is "when all 4 stock parts
+(random chance = 25 %) would be a reasonable choice to pick", which reads like one stock slot per
+kind that is refilled after each placement. That model cannot be written in the session format of
+DESIGN §9, whose rule is "a stock piece is a pick candidate until it is placed" and whose
+``objects.csv`` is the start state: a slot piece that is placed and then reappears, or a new piece
+that appears mid-trial, has no representation there. So the stock shows **all 19 pieces at once**,
+one per open location, at shuffled cells of a grid, each in a random orientation. Every stock
+piece is placed exactly once, which is what the session rule, the candidate sets and the replay
+all assume. The "4 stock parts" of the paper then are the 4 kinds present in the stock: a pick
+choice has up to 4 kinds of part to choose from (chance 25 % at the level of kinds), while the
+candidate set counts every available piece.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from gazeintent import paper
+from gazeintent.messages import TaskObject
+
+__all__ = ["TaskLayoutParams", "generate_layout"]
+
+
+class TaskLayoutParams(BaseModel):
+    """Geometry and counts of the block-copy layout; all lengths in mm, surface frame.
+
+    Defaults are the paper's task (see :mod:`gazeintent.paper`); the grid sizes are our choice,
+    made so neighbouring pieces sit 75–125 mm apart, about one to two σ (60 mm) of the attention
+    model ("σ [...] was set to 60 mm based on the pieces' size and tracking tolerance").
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    surface_mm: tuple[float, float] = Field(
+        default=paper.SURFACE_MM, description="screen width and height, mm (the paper's 40-inch display)"
+    )
+    stock_width_mm: float = Field(default=400.0, gt=0, description="width of the stock area at the left, mm")
+    stock_cols: int = Field(default=5, ge=1, description="columns of the stock grid")
+    stock_rows: int = Field(default=4, ge=1, description="rows of the stock grid")
+    pattern_cols: int = Field(default=6, ge=1, description="columns of the model pattern")
+    pattern_rows: int = Field(default=4, ge=1, description="rows of the model pattern")
+    pattern_cell_mm: float = Field(
+        default=75.0, gt=0, description="pitch of the pattern grid (piece size), mm"
+    )
+    kinds: int = Field(default=paper.KINDS, ge=1, description="pattern types (paper: 4)")
+    per_kind: int = Field(default=paper.PER_KIND, ge=1, description="locations of each type (paper: 6)")
+    pre_completed: int = Field(
+        default=paper.PRE_COMPLETED, ge=0, description="locations done at the start (paper: 5)"
+    )
+    seed: int | None = Field(
+        default=None, description="layout seed; None: use the seed given to generate_layout"
+    )
+
+    @model_validator(mode="after")
+    def _fits(self) -> TaskLayoutParams:
+        width, height = self.surface_mm
+        n_targets = self.kinds * self.per_kind
+        if self.pattern_cols * self.pattern_rows != n_targets:
+            raise ValueError(
+                f"the pattern grid {self.pattern_cols}×{self.pattern_rows} has "
+                f"{self.pattern_cols * self.pattern_rows} cells but kinds × per_kind = {n_targets}; "
+                "make them equal"
+            )
+        if self.pre_completed >= n_targets:
+            raise ValueError(f"pre_completed ({self.pre_completed}) must be below the {n_targets} locations")
+        if self.stock_cols * self.stock_rows < n_targets - self.pre_completed:
+            raise ValueError(
+                f"the stock grid {self.stock_cols}×{self.stock_rows} cannot hold the "
+                f"{n_targets - self.pre_completed} pieces to place; enlarge stock_cols or stock_rows"
+            )
+        if not 0 < self.stock_width_mm < width:
+            raise ValueError(
+                f"stock_width_mm ({self.stock_width_mm}) must lie inside the surface width ({width})"
+            )
+        workspace = width - self.stock_width_mm
+        if (
+            self.pattern_cols * self.pattern_cell_mm > workspace
+            or self.pattern_rows * self.pattern_cell_mm > height
+        ):
+            raise ValueError(
+                f"a {self.pattern_cols}×{self.pattern_rows} pattern of {self.pattern_cell_mm} mm cells "
+                f"does not fit the {workspace:.0f} × {height:.0f} mm workspace; reduce pattern_cell_mm"
+            )
+        return self
+
+
+def generate_layout(
+    params: TaskLayoutParams, rng: np.random.Generator | int | None = None
+) -> tuple[TaskObject, ...]:
+    """Draw a layout: the pattern's kinds, orientations and pre-completed cells, and the stock.
+
+    Parameters
+    ----------
+    params
+        Geometry and counts.
+    rng
+        A generator, or a seed; ``params.seed`` wins when set. The same seed gives the same layout.
+
+    Returns
+    -------
+    tuple of TaskObject
+        The stock pieces (``s01``…, state ``available``) followed by the pattern locations
+        (``t01``… in reading order, state ``open`` or ``done``); centres in mm, surface frame.
+    """
+    if params.seed is not None:
+        gen = np.random.default_rng(params.seed)
+    elif isinstance(rng, np.random.Generator):
+        gen = rng
+    else:
+        gen = np.random.default_rng(rng)
+    width, height = params.surface_mm
+    n_targets = params.kinds * params.per_kind
+
+    kinds = gen.permutation(np.repeat(np.arange(params.kinds), params.per_kind))
+    orientations = gen.integers(0, 4, size=n_targets)
+    done = np.zeros(n_targets, dtype=bool)
+    done[gen.choice(n_targets, size=params.pre_completed, replace=False)] = True
+
+    cell = params.pattern_cell_mm
+    x0 = params.stock_width_mm + (width - params.stock_width_mm - params.pattern_cols * cell) / 2 + cell / 2
+    y0 = (height - params.pattern_rows * cell) / 2 + cell / 2
+    targets = []
+    for i in range(n_targets):
+        row, col = divmod(i, params.pattern_cols)
+        targets.append(
+            TaskObject(
+                id=f"t{i + 1:02d}",
+                role="target",
+                kind=int(kinds[i]),
+                x_mm=round(x0 + col * cell, 3),
+                y_mm=round(y0 + row * cell, 3),
+                state="done" if done[i] else "open",
+                orientation=int(orientations[i]),
+            )
+        )
+
+    needed = gen.permutation(kinds[~done])
+    pitch_x = params.stock_width_mm / params.stock_cols
+    pitch_y = height / params.stock_rows
+    cells = gen.choice(params.stock_cols * params.stock_rows, size=needed.size, replace=False)
+    stock = []
+    for j, (kind, cell_index) in enumerate(zip(needed, sorted(cells.tolist()), strict=True)):
+        row, col = divmod(int(cell_index), params.stock_cols)
+        stock.append(
+            TaskObject(
+                id=f"s{j + 1:02d}",
+                role="stock",
+                kind=int(kind),
+                x_mm=round((col + 0.5) * pitch_x, 3),
+                y_mm=round((row + 0.5) * pitch_y, 3),
+                state="available",
+                orientation=int(gen.integers(0, 4)),
+            )
+        )
+    return (*stock, *targets)

@@ -1,0 +1,117 @@
+"""The typed bus on real Zenoh sessions: two peers on tcp/127.0.0.1, multicast scouting off."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+
+import pytest
+import zenoh
+from bus_fixtures import peer_pair, wait_for
+
+from gazeintent.bus.codec import encode, encoding_for
+from gazeintent.bus.session import Bus, BusError, Inbox, zenoh_config
+from gazeintent.bus.topics import GAZE, TASK_STATE
+from gazeintent.config import BusConfig
+from gazeintent.messages import GazeSample, Intent, TaskObject, TaskState
+
+
+@pytest.fixture
+def peers() -> Iterator[tuple[Bus, Bus]]:
+    a, b, _ = peer_pair()
+    yield a, b
+    a.close()
+    b.close()
+
+
+def _gaze(i: int) -> dict[str, object]:
+    return {"t_device": float(i), "t_host": time.time(), "x_mm": 1.0, "y_mm": 2.0, "valid": True}
+
+
+def _pump(inbox: Inbox, until: object, timeout_s: float = 5.0) -> bool:
+    return wait_for(lambda: inbox.drain(0.01) >= 0 and bool(until()), timeout_s)  # type: ignore[operator]
+
+
+def test_default_config_is_a_quiet_peer() -> None:
+    conf = zenoh_config(BusConfig())
+    text = str(conf)
+    assert '"mode":"peer"' in text.replace(" ", "")
+    assert BusConfig().listen == () and BusConfig().multicast_scouting is False
+
+
+def test_typed_messages_cross_two_peers(peers: tuple[Bus, Bus]) -> None:
+    a, b = peers
+    inbox = Inbox(b)
+    got: list[GazeSample] = []
+    b.subscribe(GAZE, inbox, got.append)
+    pub = a.publisher(GAZE, "gaze")
+    assert wait_for(lambda: (pub.publish(**_gaze(0)), inbox.drain(0.05), bool(got))[-1])
+    n0 = len(got)
+    for i in range(1, 21):
+        pub.publish(**_gaze(i))
+    assert _pump(inbox, lambda: len(got) >= n0 + 20)
+    assert all(isinstance(m, GazeSample) for m in got)
+    assert [m.header.seq for m in got[-20:]] == list(range(pub.published - 20, pub.published))
+    assert b.invalid == {}
+
+
+def test_garbage_and_wrong_schema_are_counted_not_fatal(peers: tuple[Bus, Bus]) -> None:
+    a, b = peers
+    inbox = Inbox(b)
+    got: list[GazeSample] = []
+    b.subscribe(GAZE, inbox, got.append)
+    key = GAZE.full_key(a.namespace)
+    raw = a.session.declare_publisher(key)
+    intent = Intent.make(t=0, phase="pick", predictor="x", probabilities={}, top=None, window_end=0, compute_us=0)
+    pub = a.publisher(GAZE, "gaze")
+
+    def send_bad() -> None:
+        raw.put(b"\x00\x01 not json")
+        raw.put(encode(intent), encoding=zenoh.Encoding(encoding_for(Intent)))
+        raw.put(b'{"header": {"schema": "gazeintent.GazeSample/1", "seq": 0, "source": "x", "stamp_ns": 0}}')
+        pub.publish(**_gaze(1))
+
+    assert wait_for(lambda: (send_bad(), inbox.drain(0.05), b.invalid.get("gaze", 0) >= 3 and bool(got))[-1])
+    reasons = b.invalid_reasons["gaze"]
+    assert reasons["not_json"] >= 1 and reasons["wrong_schema"] >= 1 and reasons["invalid"] >= 1
+    assert got[-1].t_device == 1.0  # the good sample behind the bad ones still arrived
+    raw.undeclare()
+
+
+def test_gaps_in_seq_are_counted_as_drops(peers: tuple[Bus, Bus]) -> None:
+    a, b = peers
+    inbox = Inbox(b)
+    got: list[GazeSample] = []
+    b.subscribe(GAZE, inbox, got.append)
+    pub = a.publisher(GAZE, "gaze")
+    assert wait_for(lambda: (pub.publish(**_gaze(0)), inbox.drain(0.05), bool(got))[-1])
+    last = pub.published
+    skipped = GazeSample.make(seq=last + 5, source="gaze", **_gaze(9))
+    pub.send(skipped)
+    assert _pump(inbox, lambda: got[-1].header.seq == last + 5)
+    assert b.dropped["gaze"] == 5
+
+
+def test_late_joiner_gets_the_latched_task_state_at_once(peers: tuple[Bus, Bus]) -> None:
+    a, b = peers
+    obj = TaskObject(id="s01", role="stock", kind=1, x_mm=5, y_mm=5, state="available")
+    state = TaskState.make(source="task", t=1.0, objects=(obj,), held=None, phase="pick", episode_start=0.0)
+    a.serve_latest(TASK_STATE, lambda: state)
+    time.sleep(0.2)
+    assert b.fetch(TASK_STATE) == state
+    inbox = Inbox(b)
+    got: list[TaskState] = []
+    b.subscribe(TASK_STATE, inbox, got.append)  # nothing is published: the queryable answers
+    assert _pump(inbox, lambda: bool(got))
+    assert got[0] == state
+
+
+def test_liveliness_tokens_show_which_nodes_are_up(peers: tuple[Bus, Bus]) -> None:
+    a, b = peers
+    a.declare_health("predictor")
+    assert wait_for(lambda: b.alive() == ["predictor"])
+
+
+def test_unusable_endpoint_gives_a_clear_error() -> None:
+    with pytest.raises(BusError, match="bus.listen"):
+        Bus(BusConfig(listen=("tcp/256.1.1.1:1",)))

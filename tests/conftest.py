@@ -1,0 +1,28 @@
+"""Test-suite wide settings: installed third-party plugins never leak into our own runs.
+
+As datasette does, entry-point loading is limited by ``GAZEINTENT_LOAD_PLUGINS`` (empty: none), and
+plugins cache into a per-session folder instead of the user's ``~/.cache/gazeintent``.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+os.environ["GAZEINTENT_LOAD_PLUGINS"] = ""
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _isolated_data_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """One cache folder for the whole test session (trained default models are reused within it)."""
+    data_dir = tmp_path_factory.mktemp("gazeintent-data")
+    previous = os.environ.get("GAZEINTENT_DATA_DIR")
+    os.environ["GAZEINTENT_DATA_DIR"] = str(data_dir)
+    yield data_dir
+    if previous is None:
+        os.environ.pop("GAZEINTENT_DATA_DIR", None)
+    else:
+        os.environ["GAZEINTENT_DATA_DIR"] = previous

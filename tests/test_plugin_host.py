@@ -1,0 +1,105 @@
+"""The plugin host: built-ins, entry points, lookups with helpful errors, params validation."""
+
+from __future__ import annotations
+
+import types
+
+import pytest
+import thirdparty_plugins
+from fake_distributions import FakeDist, FakeEntryPoint, install_fake
+
+from gazeintent import hookimpl
+from gazeintent.plugin_host import PluginError, PluginHost
+from gazeintent.roles import ROLES, PluginContext
+
+EXTRAS = FakeDist(thirdparty_plugins.DISTRIBUTION, [FakeEntryPoint("extras", "thirdparty_plugins")])
+
+
+def test_builtins_are_listed_by_role_with_their_distribution() -> None:
+    host = PluginHost()
+    listing = host.listing()
+    assert set(listing) == set(ROLES)
+    assert listing["behaviour"] == {"follow": "gazeintent", "random": "gazeintent", "rebel": "gazeintent"}
+
+
+def test_unknown_plugin_lists_the_available_ones() -> None:
+    host = PluginHost()
+    with pytest.raises(PluginError, match="no behaviour plugin named 'obey'; available behaviour plugins: follow, random, rebel"):
+        host.get("behaviour", "obey")
+
+
+def test_params_are_validated_and_bad_keys_named() -> None:
+    host = PluginHost()
+    ctx = PluginContext(node="behaviour")
+    follow = host.create("behaviour", "follow", {"threshold": 0.8}, ctx, "[behaviour] params")
+    assert follow.params.threshold == 0.8
+    with pytest.raises(PluginError) as err:
+        host.create("behaviour", "follow", {"treshold": 0.8}, ctx, "[behaviour] params")
+    assert "treshold: unknown key" in str(err.value) and "allowed keys: threshold" in str(err.value)
+    with pytest.raises(PluginError, match="threshold: Input should be less than or equal to 1"):
+        host.create("behaviour", "follow", {"threshold": 3}, ctx, "[behaviour] params")
+
+
+def test_entry_point_distribution_is_loaded_when_allowed(monkeypatch: pytest.MonkeyPatch) -> None:
+    install_fake(monkeypatch, EXTRAS)
+    monkeypatch.setenv("GAZEINTENT_LOAD_PLUGINS", thirdparty_plugins.DISTRIBUTION)
+    host = PluginHost()
+    assert host.listing()["gaze"]["fixed"] == thirdparty_plugins.DISTRIBUTION
+    assert host.listing()["predictor"]["uniform"] == thirdparty_plugins.DISTRIBUTION
+
+
+def test_entry_points_are_skipped_unless_listed(monkeypatch: pytest.MonkeyPatch) -> None:
+    install_fake(monkeypatch, EXTRAS)
+    monkeypatch.setenv("GAZEINTENT_LOAD_PLUGINS", "")
+    assert "fixed" not in PluginHost().listing()["gaze"]
+    monkeypatch.delenv("GAZEINTENT_LOAD_PLUGINS")
+    assert "fixed" in PluginHost().listing()["gaze"]
+
+
+def test_a_broken_distribution_is_reported_and_skipped(monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture) -> None:
+    install_fake(monkeypatch, FakeDist("broken-dist", [FakeEntryPoint("broken", "no_such_module_anywhere")]), EXTRAS)
+    monkeypatch.delenv("GAZEINTENT_LOAD_PLUGINS")
+    host = PluginHost()
+    assert "fixed" in host.listing()["gaze"]
+    assert "broken-dist" in caplog.text
+
+
+def test_a_builtin_name_cannot_be_taken_over(monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture) -> None:
+    impostor = types.ModuleType("impostor")
+
+    from gazeintent.plugins.behaviours import Rebel
+
+    impostor.gazeintent_behaviours = hookimpl(lambda: {"follow": Rebel})  # type: ignore[attr-defined]
+    install_fake(monkeypatch, FakeDist("impostor-dist", [FakeEntryPoint("impostor", "impostor")]))
+    monkeypatch.setitem(__import__("sys").modules, "impostor", impostor)
+    monkeypatch.delenv("GAZEINTENT_LOAD_PLUGINS")
+    host = PluginHost()
+    assert host.get("behaviour", "follow").distribution == "gazeintent"
+    assert "already provided by gazeintent" in caplog.text
+
+
+def test_misspelt_hook_fails_loudly(monkeypatch: pytest.MonkeyPatch) -> None:
+    typo = types.ModuleType("typo")
+    typo.gazeintent_gaze_source = hookimpl(lambda: {})  # type: ignore[attr-defined]
+    monkeypatch.setitem(__import__("sys").modules, "typo", typo)
+    install_fake(monkeypatch, FakeDist("typo-dist", [FakeEntryPoint("typo", "typo")]))
+    monkeypatch.delenv("GAZEINTENT_LOAD_PLUGINS")
+    with pytest.raises(PluginError, match="hook that does not exist"):
+        PluginHost()
+
+
+def test_a_class_of_the_wrong_role_is_refused(monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture) -> None:
+    wrong = types.ModuleType("wrong")
+    wrong.gazeintent_predictors = hookimpl(lambda: {"fixed": thirdparty_plugins.FixedGaze})  # type: ignore[attr-defined]
+    monkeypatch.setitem(__import__("sys").modules, "wrong", wrong)
+    install_fake(monkeypatch, FakeDist("wrong-dist", [FakeEntryPoint("wrong", "wrong")]))
+    monkeypatch.delenv("GAZEINTENT_LOAD_PLUGINS")
+    assert "fixed" not in PluginHost().listing()["predictor"]
+    assert "not a subclass of Predictor" in caplog.text
+
+
+def test_hook_tracing_can_be_switched_on(monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture) -> None:
+    monkeypatch.setenv("GAZEINTENT_TRACE_HOOKS", "1")
+    caplog.set_level("INFO", logger="gazeintent.plugins")
+    PluginHost().listing()
+    assert "gazeintent_behaviours" in caplog.text
