@@ -60,6 +60,7 @@ class Runtime:
         self.config = config
         self.host = host or PluginHost()
         self.nodes: dict[str, Node] = {}
+        self._started: list[str] = []
         self.bus: Bus | None = None
         self._started_at = 0.0
         self._stopped_at: float | None = None
@@ -139,6 +140,7 @@ class Runtime:
             self._started_at = time.time()
             for kind, node in self.nodes.items():
                 node.start()
+                self._started.append(kind)
                 self.host.node_started(kind, node.plugin_name)
         except BaseException:
             self.stop()
@@ -182,7 +184,7 @@ class Runtime:
         begin = time.monotonic()
         for kind in reversed(START_ORDER):
             node = self.nodes.get(kind)
-            if node is None:
+            if node is None or kind not in self._started:
                 continue
             node.request_stop()
             if not node.join(SHUTDOWN_BUDGET_S):
@@ -231,7 +233,7 @@ class Runtime:
 
     def summary(self, ended: str = "") -> dict[str, Any]:
         """The end-of-run summary (the ``gazeintent run --json`` object)."""
-        stats = {kind: node.stats() for kind, node in self.nodes.items()}
+        stats = {kind: self.nodes[kind].stats() for kind in self._started}
 
         def get(kind: str, key: str) -> Any:
             return stats.get(kind, {}).get(key)

@@ -103,3 +103,21 @@ def test_hook_tracing_can_be_switched_on(monkeypatch: pytest.MonkeyPatch, caplog
     caplog.set_level("INFO", logger="gazeintent.plugins")
     PluginHost().listing()
     assert "gazeintent_behaviours" in caplog.text
+
+
+# the built-ins DESIGN §4 requires, by the hook that provides them
+REQUIRED_BUILTINS = {
+    "gazeintent_gaze_sources": {"sim", "replay", "lsl", "pupil"},
+    "gazeintent_predictors": {"dwell", "huang", "stolzenwald"},
+    "gazeintent_behaviours": {"follow", "rebel", "random"},
+    "gazeintent_kinematics": {"pinocchio"},
+    "gazeintent_motor_drivers": {"dynamixel", "mock"},
+}
+
+
+@pytest.mark.parametrize("hook_name", sorted(REQUIRED_BUILTINS))
+def test_role_hook_provides_the_required_builtins(hook_name: str) -> None:
+    host = PluginHost()
+    results = getattr(host.pm.hook, hook_name)()
+    provided = {name for result in results for name in result}
+    assert REQUIRED_BUILTINS[hook_name] <= provided

@@ -138,7 +138,8 @@ class VapSVC(ClassifierMixin, BaseEstimator):
         self.calibrated_ = calibrated
         return self
 
-    def _decision(self, X: FloatArray) -> FloatArray:
+    def raw_decision(self, X: FloatArray) -> FloatArray:
+        """:meth:`decision_function` without input validation (X: float64, shape (n, n_features_in_))."""
         out = np.empty(X.shape[0])
         for start in range(0, X.shape[0], _BLOCK_ROWS):
             block = X[start : start + _BLOCK_ROWS]
@@ -149,15 +150,15 @@ class VapSVC(ClassifierMixin, BaseEstimator):
         """Signed distance to the margin, shape (n,); positive favours ``classes_[1]``."""
         check_is_fitted(self)
         X = validate_data(self, X, dtype=np.float64, reset=False)
-        return self._decision(X)
+        return self.raw_decision(X)
 
     def predict_proba(self, X: Any) -> FloatArray:
         """Platt-scaled probabilities, shape (n, 2), columns in ``classes_`` order."""
         check_is_fitted(self)
         X = validate_data(self, X, dtype=np.float64, reset=False)
-        return self.proba_from_decision(self._decision(X))
+        return self.proba_fromraw_decision(self.raw_decision(X))
 
-    def proba_from_decision(self, decision: FloatArray) -> FloatArray:
+    def proba_fromraw_decision(self, decision: FloatArray) -> FloatArray:
         """Map decision values (n,) to probabilities (n, 2) with the fitted sigmoid."""
         p1 = 1.0 / (1.0 + np.exp(self.sigmoid_a_ * decision + self.sigmoid_b_))
         return np.column_stack([1.0 - p1, p1])

@@ -27,6 +27,7 @@ __all__ = [
     "LEARNED",
     "PREDICTORS",
     "SessionProfile",
+    "dwell_probabilities",
     "episode_windows",
     "f2_windows",
     "feature_matrix",
@@ -160,3 +161,22 @@ def feature_matrix(
     if not xs:
         return np.zeros((0, width)), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     return np.concatenate(xs), np.concatenate(ys), np.concatenate(gs)
+
+
+def dwell_probabilities(f1: FloatArray) -> FloatArray:
+    """The no-learning floor: attention summed over the window, normalised over the candidates.
+
+    Parameters
+    ----------
+    f1 : shape (..., k, W)
+        F1 windows of the k candidates.
+
+    Returns
+    -------
+    shape (..., k), summing to 1 over the candidates (uniform when none received attention).
+    """
+    sums = f1.sum(axis=-1)
+    total = sums.sum(axis=-1, keepdims=True)
+    k = sums.shape[-1]
+    uniform = np.full_like(sums, 1.0 / k) if k else sums
+    return np.where(total > 0, sums / np.where(total > 0, total, 1.0), uniform)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -20,11 +20,12 @@ from sklearn.model_selection import GroupKFold
 from sklearn.svm import SVC
 
 from gazeintent.learning.estimator import VapSVC, sq_distances
-from gazeintent.learning.features import FEATURE_SETS, LEARNED, SessionProfile, feature_matrix
-from gazeintent.sessions import Episode
+from gazeintent.learning.features import FEATURE_SETS, LEARNED, SessionProfile, feature_matrix, session_profile
+from gazeintent.learning.model_file import IntentModel
+from gazeintent.sessions import Episode, Session, episodes
 from gazeintent.vap import VapParams
 
-__all__ = ["HyperGrid", "PhaseFit", "episode_top1", "fit_phase", "select_hyperparameters"]
+__all__ = ["HyperGrid", "PhaseFit", "episode_top1", "fit_phase", "select_hyperparameters", "train_model"]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -149,3 +150,46 @@ def fit_phase(
 
 
 ProgressFn = Callable[[str], None]
+
+
+def train_model(
+    predictor: str,
+    sessions: Sequence[Session],
+    params: VapParams,
+    grid: HyperGrid,
+    *,
+    metadata: dict[str, Any] | None = None,
+    progress: ProgressFn | None = None,
+) -> IntentModel:
+    """Train ``predictor`` (pick and place) on all episodes of ``sessions``.
+
+    :param metadata: extra metadata to store (dataset path and hash, preset, ...).
+    :param progress: called with a short label before each phase.
+    """
+    profiles_ = [session_profile(s, params) for s in sessions]
+    eps = [e for i, s in enumerate(sessions) for e in episodes(s, i)]
+    fits: dict[str, PhaseFit] = {}
+    for phase in ("pick", "place"):
+        if progress is not None:
+            progress(f"{predictor} {phase}")
+        fits[phase] = fit_phase(predictor, phase, profiles_, eps, params, grid)  # type: ignore[arg-type]
+    meta: dict[str, Any] = dict(metadata or {})
+    meta.update(
+        {
+            "n_sessions": len(sessions),
+            "participants": sorted({s.participant for s in sessions}),
+            "grid": {"C": list(grid.C), "gamma_factor": list(grid.gamma_factor), "inner_folds": grid.inner_folds},
+            "class_weight": "balanced",
+        }
+    )
+    for phase, fit in fits.items():
+        meta[phase] = {
+            "C": fit.C,
+            "gamma": fit.gamma,
+            "cv_top1": fit.cv_top1,
+            "grid_scores": fit.grid_scores,
+            "n_episodes": fit.n_episodes,
+            "n_rows": fit.n_rows,
+            "n_support": int(fit.model.support_vectors_.shape[0]),
+        }
+    return IntentModel(predictor, fits["pick"].model, fits["place"].model, params, meta)

@@ -67,18 +67,35 @@ class SimParams(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    preset: Preset = Field(default="lab", description="defaults to start from: lab (the paper's) or realistic")
-    rate_hz: float = Field(
-        default=paper.RATE_HZ, gt=0, le=1200, description="gaze sample rate (paper: 75 Hz; trackers go to 1200 Hz)"
+    preset: Preset = Field(
+        default="lab", description="defaults to start from: lab (the paper's) or realistic"
     )
-    layout: TaskLayoutParams = Field(default_factory=TaskLayoutParams, description="the task layout (headless runs)")
-    gripper_s: float = Field(default=paper.GRIPPER_S, ge=0, description="virtual gripper open/close time (paper)")
+    rate_hz: float = Field(
+        default=paper.RATE_HZ,
+        gt=0,
+        le=1200,
+        description="gaze sample rate (paper: 75 Hz; trackers go to 1200 Hz)",
+    )
+    layout: TaskLayoutParams = Field(
+        default_factory=TaskLayoutParams, description="the task layout (headless runs)"
+    )
+    gripper_s: float = Field(
+        default=paper.GRIPPER_S, ge=0, description="virtual gripper open/close time (paper)"
+    )
 
     # -- pace ------------------------------------------------------------------------------
-    pick_episode_mean_s: float = Field(default=paper.PICK_EPISODE_MEAN_S, gt=0, description="paper: mean pick time")
-    pick_episode_sd_s: float = Field(default=paper.PICK_EPISODE_SD_S, gt=0, description="paper: SD of pick time")
-    place_episode_mean_s: float = Field(default=paper.PLACE_EPISODE_MEAN_S, gt=0, description="paper: mean place time")
-    place_episode_sd_s: float = Field(default=paper.PLACE_EPISODE_SD_S, gt=0, description="paper: SD of place time")
+    pick_episode_mean_s: float = Field(
+        default=paper.PICK_EPISODE_MEAN_S, gt=0, description="paper: mean pick time"
+    )
+    pick_episode_sd_s: float = Field(
+        default=paper.PICK_EPISODE_SD_S, gt=0, description="paper: SD of pick time"
+    )
+    place_episode_mean_s: float = Field(
+        default=paper.PLACE_EPISODE_MEAN_S, gt=0, description="paper: mean place time"
+    )
+    place_episode_sd_s: float = Field(
+        default=paper.PLACE_EPISODE_SD_S, gt=0, description="paper: SD of place time"
+    )
     between_speed_sd: float = Field(
         default=0.15,
         ge=0,
@@ -93,7 +110,9 @@ class SimParams(BaseModel):
         "quoted by the paper; realistic: DESIGN §6, 0.76 s)",
     )
     gaze_lead_sigma: float = Field(default=0.35, ge=0, description="log-SD of that lead (assumption)")
-    lead_between_sd: float = Field(default=0.15, ge=0, description="log-SD of a participant's lead factor (assumption)")
+    lead_between_sd: float = Field(
+        default=0.15, ge=0, description="log-SD of a participant's lead factor (assumption)"
+    )
 
     # -- eye movements ---------------------------------------------------------------------
     fixation_median_s: float = Field(
@@ -102,39 +121,65 @@ class SimParams(BaseModel):
         description="median fixation duration (lab: 'durations of a few hundred ms', issue 2, as in block-copying "
         "studies, Ballard et al. 1995; realistic: DESIGN §6, 0.29 s)",
     )
-    fixation_sigma: float = Field(default=0.5, ge=0, description="log-SD of fixation durations (assumption, right skew)")
-    fixation_min_s: float = Field(default=0.08, gt=0, description="shortest fixation (eye-movement literature ~80 ms)")
-    fixation_between_sd: float = Field(default=0.1, ge=0, description="log-SD of a participant's fixation factor")
+    fixation_sigma: float = Field(
+        default=0.5, ge=0, description="log-SD of fixation durations (assumption, right skew)"
+    )
+    fixation_min_s: float = Field(
+        default=0.08, gt=0, description="shortest fixation (eye-movement literature ~80 ms)"
+    )
+    fixation_between_sd: float = Field(
+        default=0.1, ge=0, description="log-SD of a participant's fixation factor"
+    )
     intended_fixation_factor: float = Field(
         default=1.3,
         gt=0,
         description="fixations on the intended object last this much longer (paper, fig. one-type-dominant: "
         "'long fixation times' on the chosen object; assumption for the size)",
     )
-    saccade_base_s: float = Field(default=0.021, ge=0, description="saccade duration at 0° (main sequence, ~21 ms)")
-    saccade_s_per_deg: float = Field(default=0.0022, ge=0, description="saccade duration per degree (main sequence)")
-    viewing_distance_mm: float = Field(default=600.0, gt=0, description="eye to screen (assumption: arm's length)")
+    saccade_base_s: float = Field(
+        default=0.021, ge=0, description="saccade duration at 0° (main sequence, ~21 ms)"
+    )
+    saccade_s_per_deg: float = Field(
+        default=0.0022, ge=0, description="saccade duration per degree (main sequence)"
+    )
+    viewing_distance_mm: float = Field(
+        default=600.0, gt=0, description="eye to screen (assumption: arm's length)"
+    )
     landing_sd_mm: float = Field(
         default=10.0, ge=0, description="where on a ~75 mm piece the eye lands, SD per axis (assumption)"
     )
     lock_refixation_prob: float = Field(
-        default=0.3, ge=0, le=1, description="chance of a small refixation within the final dwell (assumption)"
+        default=0.3,
+        ge=0,
+        le=1,
+        description="chance of a small refixation within the final dwell (assumption)",
     )
 
     # -- where the eye goes: (early, late) weights per class of object --------------------
     pick_intended: Weights = Field(default=(0.10, 0.45), description="pick: the piece to pick (A1)")
     pick_partner: Weights = Field(
-        default=(0.20, 0.30), description="pick: the location it will go to (A2, 'gaze alters between the piece to "
-        "pick and the matching place')"
+        default=(0.20, 0.30),
+        description="pick: the location it will go to (A2, 'gaze alters between the piece to "
+        "pick and the matching place')",
     )
-    pick_competitor: Weights = Field(default=(0.25, 0.10), description="pick: other stock pieces (competitors)")
-    pick_pattern: Weights = Field(default=(0.25, 0.05), description="pick: other open locations (choosing where)")
-    pick_neighbour: Weights = Field(default=(0.10, 0.07), description="pick: objects next to the piece or location")
+    pick_competitor: Weights = Field(
+        default=(0.25, 0.10), description="pick: other stock pieces (competitors)"
+    )
+    pick_pattern: Weights = Field(
+        default=(0.25, 0.05), description="pick: other open locations (choosing where)"
+    )
+    pick_neighbour: Weights = Field(
+        default=(0.10, 0.07), description="pick: objects next to the piece or location"
+    )
     pick_away: Weights = Field(default=(0.10, 0.03), description="pick: anywhere else on the screen")
     place_intended: Weights = Field(default=(0.35, 0.75), description="place: the chosen location (A1)")
-    place_competitor: Weights = Field(default=(0.30, 0.10), description="place: other open locations of the kind")
+    place_competitor: Weights = Field(
+        default=(0.30, 0.10), description="place: other open locations of the kind"
+    )
     place_neighbour: Weights = Field(default=(0.15, 0.10), description="place: objects next to the location")
-    place_stock: Weights = Field(default=(0.10, 0.03), description="place: the stock (planning the next cycle)")
+    place_stock: Weights = Field(
+        default=(0.10, 0.03), description="place: the stock (planning the next cycle)"
+    )
     place_away: Weights = Field(default=(0.10, 0.02), description="place: anywhere else on the screen")
     competitor_scale_mm: float = Field(
         default=150.0,
@@ -142,9 +187,13 @@ class SimParams(BaseModel):
         description="competitors are chosen with weight exp(-distance/scale): nearer ones draw more glances "
         "(paper: 'most commonly, a close by neighbour received more visual attention'); assumption for the scale",
     )
-    neighbour_radius_mm: float = Field(default=130.0, gt=0, description="objects this close count as neighbours")
+    neighbour_radius_mm: float = Field(
+        default=130.0, gt=0, description="objects this close count as neighbours"
+    )
     attention_between_sd: float = Field(
-        default=0.3, ge=0, description="log-SD of a participant's glances at competitors/neighbours (assumption)"
+        default=0.3,
+        ge=0,
+        description="log-SD of a participant's glances at competitors/neighbours (assumption)",
     )
 
     # -- the tracker -----------------------------------------------------------------------
@@ -153,26 +202,39 @@ class SimParams(BaseModel):
         description="per-sample tracker noise SD, drawn per participant in this range ('tracker noise of a few mm "
         "to ~20 mm', issue 2)",
     )
-    drift_sd_mm: float = Field(default=3.0, ge=0, description="slow drift of the gaze estimate, SD (assumption)")
+    drift_sd_mm: float = Field(
+        default=3.0, ge=0, description="slow drift of the gaze estimate, SD (assumption)"
+    )
     drift_tau_s: float = Field(default=0.5, gt=0, description="time constant of that drift (assumption)")
-    calibration_offset_sd_mm: float = Field(default=5.0, ge=0, description="per-session offset SD per axis (assumption)")
+    calibration_offset_sd_mm: float = Field(
+        default=5.0, ge=0, description="per-session offset SD per axis (assumption)"
+    )
     offset_session_prob: float = Field(
-        default=0.0, ge=0, le=1, description="chance a session has a systematic calibration offset (DESIGN §6)"
+        default=0.0,
+        ge=0,
+        le=1,
+        description="chance a session has a systematic calibration offset (DESIGN §6)",
     )
     offset_range_mm: tuple[float, float] = Field(
         default=(50.0, 70.0), description="size of that offset, in a random direction (DESIGN §6: 50–70 mm)"
     )
     blink_rate_hz: float = Field(
-        default=0.25, ge=0, description="blinks per s (~15/min, fewer in visual tasks; eye-movement literature)"
+        default=0.25,
+        ge=0,
+        description="blinks per s (~15/min, fewer in visual tasks; eye-movement literature)",
     )
-    blink_median_s: float = Field(default=0.15, gt=0, description="blink duration median (literature: 100–300 ms)")
+    blink_median_s: float = Field(
+        default=0.15, gt=0, description="blink duration median (literature: 100–300 ms)"
+    )
     loss_rate_hz: float = Field(
         default=0.03,
         ge=0,
         description="rate of tracking losses while tracked (lab: assumption, rare; realistic: with loss_mean_s "
         "gives valid ≈ 1/3, DESIGN §6: 'gaze valid only about a third of the time')",
     )
-    loss_mean_s: float = Field(default=0.4, gt=0, description="mean duration of a tracking loss (see loss_rate_hz)")
+    loss_mean_s: float = Field(
+        default=0.4, gt=0, description="mean duration of a tracking loss (see loss_rate_hz)"
+    )
 
     # -- decisions -------------------------------------------------------------------------
     strategy_concentration: float = Field(
@@ -181,7 +243,9 @@ class SimParams(BaseModel):
         description="Dirichlet concentration of a participant's mix of strategies (reading order, nearest, "
         "same kind, random); small = people stick to one (assumption)",
     )
-    choice_temperature: float = Field(default=0.35, gt=0, description="softmax temperature of choices (assumption)")
+    choice_temperature: float = Field(
+        default=0.35, gt=0, description="softmax temperature of choices (assumption)"
+    )
     mind_change_prob: float = Field(
         default=0.15,
         ge=0,
@@ -190,11 +254,17 @@ class SimParams(BaseModel):
         "decision process'; assumption for the rate)",
     )
     wrong_orientation_prob: float = Field(
-        default=0.05, ge=0, le=1, description="chance of one rotation too many/few → reject (assumption; the paper "
-        "only says a mismatch goes back to the stock)"
+        default=0.05,
+        ge=0,
+        le=1,
+        description="chance of one rotation too many/few → reject (assumption; the paper "
+        "only says a mismatch goes back to the stock)",
     )
     wrong_kind_prob: float = Field(
-        default=0.02, ge=0, le=1, description="chance of placing on a neighbour of another kind → reject (assumption)"
+        default=0.02,
+        ge=0,
+        le=1,
+        description="chance of placing on a neighbour of another kind → reject (assumption)",
     )
     adapt_to_goal_prob: float = Field(
         default=0.3,
@@ -204,12 +274,16 @@ class SimParams(BaseModel):
         "plan (paper, rebel mode: 'some subjects struggled [...], others started following the robot's lead')",
     )
     adapt_reaction_s: float = Field(
-        default=0.4, gt=0, description="median time from seeing the robot's goal to acting on the new plan (assumption)"
+        default=0.4,
+        gt=0,
+        description="median time from seeing the robot's goal to acting on the new plan (assumption)",
     )
     reach_s: float = Field(
         default=0.9, gt=0, description="median time the hand takes to move to the next object (assumption)"
     )
-    handle_rate_hz: float = Field(default=50.0, gt=0, le=1000, description="rate of simulated HandlePose messages")
+    handle_rate_hz: float = Field(
+        default=50.0, gt=0, le=1000, description="rate of simulated HandlePose messages"
+    )
 
     @model_validator(mode="before")
     @classmethod

@@ -1,1 +1,28 @@
-"""gazeintent package."""
+"""Built-in actuator plugins: the ``pinocchio`` kinematics and the ``mock`` and ``dynamixel`` drivers.
+
+Registered through the same hooks a third-party distribution implements.
+"""
+
+from __future__ import annotations
+
+from gazeintent import hookimpl
+from gazeintent.roles import Kinematics, MotorDriver
+
+__all__ = ["gazeintent_kinematics", "gazeintent_motor_drivers"]
+
+
+@hookimpl
+def gazeintent_kinematics() -> dict[str, type[Kinematics]]:
+    """The ``pinocchio`` damped-least-squares kinematics."""
+    from gazeintent.plugins.actuators.pinocchio_ik import PinocchioKinematics
+
+    return {"pinocchio": PinocchioKinematics}
+
+
+@hookimpl
+def gazeintent_motor_drivers() -> dict[str, type[MotorDriver]]:
+    """The ``mock`` driver (default) and the ``dynamixel`` Protocol 2.0 driver."""
+    from gazeintent.plugins.actuators.dynamixel_driver import DynamixelDriver
+    from gazeintent.plugins.actuators.mock_driver import MockDriver
+
+    return {"mock": MockDriver, "dynamixel": DynamixelDriver}

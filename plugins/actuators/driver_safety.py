@@ -1,0 +1,536 @@
+"""The safety logic both motor drivers share: limits, velocity limit, watchdog, torque-off paths.
+
+:class:`SafetyGovernor` is the pure logic (no I/O, the clock passed in): it clamps every command to
+the joint limits, moves the goal sent to the servos towards the command by at most
+``max_velocity_rad_s / rate_hz`` per tick, and runs the software watchdog — no ``write`` for
+``watchdog_s`` → the goal becomes the crouch pose (still velocity-limited) → once there (or after
+``crouch_timeout_s``) torque off. A command after a trip re-arms: the goal is first set to the
+present position, then torque is enabled, then the goal moves towards the command.
+
+:class:`GuardedDriver` is the base of the ``mock`` and ``dynamixel`` drivers. It runs the governor on
+its own tick thread at ``rate_hz`` (``tick_thread = false``: one tick inside every ``write``
+instead, for deterministic tests), talks to the hardware through five small hooks, and turns torque
+off on ``close``, on SIGINT/SIGTERM (handlers chained to the previous ones, installed when ``open``
+runs in the main thread) and on any exception in the tick. A hardware link that fails
+``max_failed_ticks`` ticks in a row is declared lost: torque off (best effort), the port closed and
+reopened every ``retry_s``; after reconnecting torque stays off until the next command re-arms it.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import signal
+import threading
+import time
+from abc import abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass
+from types import FrameType
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+from pydantic import Field
+
+from gazeintent.roles import DriverState, JointSpec, MotorDriver, PluginContext, PluginParams
+
+__all__ = ["DriverFault", "GovernorStep", "GuardedDriver", "SafetyGovernor", "SafetyParams"]
+
+FloatArray = npt.NDArray[np.float64]
+Phase = Literal["off", "active", "crouching"]
+
+
+class DriverFault(RuntimeError):
+    """The hardware did not do what was asked (port lost, servo silent, corrupt reply), in words."""
+
+
+class SafetyParams(PluginParams):
+    """Safety parameters common to every guarded driver.
+
+    :param rate_hz: tick rate of the driver's own thread (goal out, present position in), Hz.
+    :param tick_thread: run the driver's own tick thread; false ticks once inside every ``write``.
+    :param watchdog_s: no ``write`` for this long → crouch, then torque off, s.
+    :param crouch_timeout_s: the watchdog (and ``close``) turns torque off at the latest this long
+        after starting for the crouch, s.
+    :param crouch_tolerance_rad: the crouch counts as reached when every joint is this close, rad.
+    :param max_velocity_rad_s: joint speed limit (None: each joint's URDF velocity limit), rad/s.
+    :param limit_margin_rad: goals keep this far inside the URDF limits, rad.
+    :param rearm_on_command: a command after a watchdog trip or a lost link re-enables torque
+        (goal = present position first); false keeps torque off until the driver is reopened.
+    :param crouch_on_close: ``close`` drives to the crouch before turning torque off.
+    :param handle_signals: turn torque off on SIGINT/SIGTERM (then run the previous handler).
+    :param max_failed_ticks: consecutive failed ticks after which the link counts as lost.
+    :param retry_s: time between reconnection attempts while the link is lost, s.
+    """
+
+    rate_hz: float = Field(default=100.0, gt=0.0, le=2000.0)
+    tick_thread: bool = True
+    watchdog_s: float = Field(default=0.5, gt=0.0)
+    crouch_timeout_s: float = Field(default=3.0, ge=0.0)
+    crouch_tolerance_rad: float = Field(default=0.02, gt=0.0)
+    max_velocity_rad_s: float | None = Field(default=None, gt=0.0)
+    limit_margin_rad: float = Field(default=0.0, ge=0.0)
+    rearm_on_command: bool = True
+    crouch_on_close: bool = True
+    handle_signals: bool = True
+    max_failed_ticks: int = Field(default=3, ge=1)
+    retry_s: float = Field(default=0.5, gt=0.0)
+
+
+@dataclass(frozen=True)
+class GovernorStep:
+    """What the governor wants this tick: the goal (rad, URDF order) and whether torque is on."""
+
+    goal: FloatArray
+    torque_on: bool
+    phase: Phase
+
+
+class SafetyGovernor:
+    """Limits, per-tick velocity limit and the software watchdog, as a clock-driven state machine.
+
+    :param lower_rad: lower joint limits, shape (n,), rad (already shrunk by any margin).
+    :param upper_rad: upper joint limits, shape (n,), rad.
+    :param max_step_rad: largest goal change per tick per joint, shape (n,), rad.
+    :param crouch_rad: the retreat pose, shape (n,), rad (clamped to the limits).
+    :param watchdog_s: command silence that trips the watchdog, s.
+    :param crouch_timeout_s: longest wait for the crouch before torque off, s.
+    :param tolerance_rad: how close to the crouch counts as there, rad.
+    :param rearm_on_command: whether a command re-enables torque after a trip.
+    """
+
+    def __init__(
+        self,
+        lower_rad: FloatArray,
+        upper_rad: FloatArray,
+        max_step_rad: FloatArray,
+        crouch_rad: FloatArray,
+        *,
+        watchdog_s: float,
+        crouch_timeout_s: float,
+        tolerance_rad: float,
+        rearm_on_command: bool = True,
+    ) -> None:
+        self.lower_rad = np.asarray(lower_rad, dtype=float)
+        self.upper_rad = np.asarray(upper_rad, dtype=float)
+        self.max_step_rad = np.asarray(max_step_rad, dtype=float)
+        self.crouch_rad = self.clamp(np.asarray(crouch_rad, dtype=float))
+        self.watchdog_s = watchdog_s
+        self.crouch_timeout_s = crouch_timeout_s
+        self.tolerance_rad = tolerance_rad
+        self.rearm_on_command = rearm_on_command
+        self.phase: Phase = "off"
+        self.goal = self.crouch_rad.copy()
+        self.target = self.crouch_rad.copy()
+        self.last_command_s = -math.inf
+        self.crouch_started_s = math.nan
+        self.trips = 0
+        self.reason = "not armed yet"
+        self._rearm = False
+        self._final = False
+
+    def clamp(self, q: FloatArray) -> FloatArray:
+        """``q`` clamped to the limits (NaN entries are replaced by the lower limit's side: refused)."""
+        return np.minimum(np.maximum(q, self.lower_rad), self.upper_rad)
+
+    def arm(self, q_present: FloatArray, now_s: float) -> None:
+        """Hold the present position with torque on (goal = present, clamped), from ``now_s``."""
+        self.goal = self.clamp(np.asarray(q_present, dtype=float))
+        self.target = self.goal.copy()
+        self.last_command_s = now_s
+        self.phase = "active"
+        self.reason = ""
+        self._rearm = False
+
+    def force_off(self, reason: str) -> None:
+        """Torque off now (a fault, a lost link, a signal), until a command re-arms."""
+        self.phase = "off"
+        self.reason = reason
+        self._rearm = False
+
+    def command(self, q: FloatArray, now_s: float) -> None:
+        """Take a new command (rad, shape (n,)); non-finite commands are refused (kept as the last one)."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != self.lower_rad.shape or not np.all(np.isfinite(q)):
+            return
+        self.target = self.clamp(q)
+        self.last_command_s = now_s
+        if self.phase == "crouching" and not self._final:
+            self.phase = "active"
+            self.reason = ""
+        elif self.phase == "off" and self.rearm_on_command and not self._final:
+            self._rearm = True
+
+    def crouch_now(self, now_s: float, reason: str) -> None:
+        """Go to the crouch and then torque off, now (used by ``close``); commands no longer cancel it."""
+        if self.phase == "active":
+            self.phase = "crouching"
+            self.crouch_started_s = now_s
+            self.reason = reason
+        self._final = True
+
+    def step(self, now_s: float, q_present: FloatArray) -> GovernorStep:
+        """One tick: the goal to send and whether torque should be on.
+
+        :param now_s: the clock, s (monotonic).
+        :param q_present: the measured joint angles, shape (n,), rad.
+        """
+        if self._rearm:  # goal = present position first; the command is followed from the next tick
+            target = self.target
+            self.arm(q_present, now_s)
+            self.target = target
+            return GovernorStep(goal=self.goal.copy(), torque_on=True, phase="active")
+        if self.phase == "active" and now_s - self.last_command_s > self.watchdog_s:
+            self.phase = "crouching"
+            self.crouch_started_s = now_s
+            self.trips += 1
+            self.reason = f"watchdog: no command for {now_s - self.last_command_s:.3f} s (limit {self.watchdog_s} s)"
+        if self.phase == "off":
+            self.goal = self.clamp(np.asarray(q_present, dtype=float))
+            return GovernorStep(goal=self.goal.copy(), torque_on=False, phase="off")
+        target = self.crouch_rad if self.phase == "crouching" else self.target
+        self.goal = self.goal + np.clip(target - self.goal, -self.max_step_rad, self.max_step_rad)
+        if self.phase == "crouching":
+            there = bool(np.all(np.abs(np.asarray(q_present) - self.crouch_rad) <= self.tolerance_rad))
+            if there or now_s - self.crouch_started_s >= self.crouch_timeout_s:
+                self.phase = "off"
+                self.reason = self.reason + ("; crouched, torque off" if there else "; crouch timed out, torque off")
+                return GovernorStep(goal=self.goal.copy(), torque_on=False, phase="off")
+        return GovernorStep(goal=self.goal.copy(), torque_on=True, phase=self.phase)
+
+
+_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+_Handler = Callable[[int, FrameType | None], Any] | int | signal.Handlers | None
+
+
+class GuardedDriver(MotorDriver):
+    """A motor driver whose every tick goes through a :class:`SafetyGovernor`.
+
+    Subclasses implement the hardware hooks ``_hw_connect``, ``_hw_torque``, ``_hw_exchange``,
+    ``_hw_read``, ``_hw_poll``, ``_hw_disconnect`` and may raise :class:`DriverFault` from any of them.
+    """
+
+    Params = SafetyParams
+    params: SafetyParams
+
+    def __init__(self, params: PluginParams, context: PluginContext) -> None:
+        super().__init__(params, context)
+        self.clock: Callable[[], float] = time.monotonic
+        self.log: logging.Logger = context.log
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._joints: tuple[JointSpec, ...] = ()
+        self._governor: SafetyGovernor | None = None
+        self._connected = False
+        self._torque = False
+        self._q = np.zeros(0)
+        self._faults: tuple[str, ...] = ()
+        self._link_faults: tuple[str, ...] = ()
+        self._failed_ticks = 0
+        self._next_retry_s = -math.inf
+        self._prev_handlers: dict[int, _Handler] = {}
+        self._opened = False
+        self._closed = False
+        self.ticks = 0
+        self.reconnects = 0
+        self.loop_errors = 0
+
+    # -- hardware hooks -------------------------------------------------------------------------
+
+    @abstractmethod
+    def _hw_connect(self) -> FloatArray:
+        """Open the link, configure the servos (torque off), return the present angles (rad)."""
+
+    @abstractmethod
+    def _hw_torque(self, on: bool, goal: FloatArray) -> None:
+        """Torque on (after writing ``goal``, the present position) or off."""
+
+    @abstractmethod
+    def _hw_exchange(self, goal: FloatArray) -> FloatArray:
+        """Send goal angles (rad), return present angles (rad)."""
+
+    @abstractmethod
+    def _hw_read(self) -> FloatArray:
+        """Return present angles (rad) without commanding."""
+
+    def _hw_poll(self) -> tuple[str, ...]:
+        """Hardware errors in words (empty: none). Called every few ticks."""
+        return ()
+
+    def _hw_emergency_off(self) -> None:
+        """Best-effort torque off with the link in an unknown state (no exceptions)."""
+        try:
+            self._hw_torque(False, self._q)
+        except Exception:  # noqa: BLE001 - best effort on the way down
+            self.log.exception("driver: torque off failed")
+
+    @abstractmethod
+    def _hw_disconnect(self) -> None:
+        """Release the link (no exceptions)."""
+
+    # -- the MotorDriver role -------------------------------------------------------------------
+
+    def open(self, joints: tuple[JointSpec, ...], crouch: FloatArray) -> DriverState:
+        """Connect, enforce limits, enable torque holding the present position; start the tick thread."""
+        if self._opened and not self._closed:
+            return self.read()
+        self._joints = tuple(joints)
+        self._configure(self._joints)
+        p = self.params
+        margin = p.limit_margin_rad
+        lo = np.array([j.lower_rad for j in joints], dtype=float) + margin
+        hi = np.array([j.upper_rad for j in joints], dtype=float) - margin
+        vmax = np.array([j.max_velocity_rad_s for j in joints], dtype=float)
+        if p.max_velocity_rad_s is not None:
+            vmax = np.minimum(vmax, p.max_velocity_rad_s)
+        self._governor = SafetyGovernor(
+            lo,
+            hi,
+            vmax / p.rate_hz,
+            np.asarray(crouch, dtype=float),
+            watchdog_s=p.watchdog_s,
+            crouch_timeout_s=p.crouch_timeout_s,
+            tolerance_rad=p.crouch_tolerance_rad,
+            rearm_on_command=p.rearm_on_command,
+        )
+        self._q = self._governor.crouch_rad.copy()
+        self._opened, self._closed = True, False
+        self._stop.clear()
+        with self._lock:
+            self._try_connect(self.clock(), arm=True)
+        if p.handle_signals:
+            self._install_signals()
+        if p.tick_thread:
+            self._thread = threading.Thread(target=self._run, name=f"{type(self).__name__}-tick", daemon=True)
+            self._thread.start()
+        return self.read()
+
+    def write(self, q: FloatArray) -> None:
+        """Command goal angles (rad, URDF order); clamped to limits, reached at the velocity limit."""
+        gov = self._require_open()
+        with self._lock:
+            gov.command(np.asarray(q, dtype=float), self.clock())
+        if not self.params.tick_thread:
+            self.tick()
+
+    def read(self) -> DriverState:
+        """Present angles (rad), health and faults, as of the last tick."""
+        with self._lock:
+            return self._state()
+
+    def close(self) -> None:
+        """Crouch (when ``crouch_on_close``), torque off, release the port. Safe to call twice."""
+        if not self._opened or self._closed:
+            return
+        self._closed = True
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+            self._thread = None
+        gov = self._governor
+        try:
+            if gov is not None and self.params.crouch_on_close and self._connected and self._torque:
+                with self._lock:
+                    gov.crouch_now(self.clock(), "closing")
+                period = 1.0 / self.params.rate_hz
+                deadline = self.clock() + self.params.crouch_timeout_s + 1.0
+                while gov.phase == "crouching" and self._connected and self.clock() < deadline:
+                    self.tick()
+                    time.sleep(period)
+        finally:
+            with self._lock:
+                if gov is not None:
+                    gov.force_off("closed")
+                if self._connected and self._torque:
+                    self._hw_emergency_off()
+                self._torque = False
+                if self._connected:
+                    self._hw_disconnect()
+                self._connected = False
+            self._restore_signals()
+
+    def stats(self) -> dict[str, float | int | str]:
+        """Counters for the end-of-run summary."""
+        trips = self._governor.trips if self._governor is not None else 0
+        return {
+            "driver_ticks": self.ticks,
+            "driver_watchdog_trips": trips,
+            "driver_reconnects": self.reconnects,
+            "driver_loop_errors": self.loop_errors,
+        }
+
+    # -- ticking --------------------------------------------------------------------------------
+
+    def tick(self) -> None:
+        """One cycle: governor step, goal out, present position in, errors polled every few ticks.
+
+        Any exception turns torque off and is reported in the state; ``KeyboardInterrupt`` and other
+        non-``Exception`` errors are re-raised after torque is off.
+        """
+        with self._lock:
+            try:
+                self._tick_locked(self.clock())
+            except BaseException as exc:
+                self.loop_errors += 1
+                self.log.exception("driver: error in the tick loop; torque off")
+                self._faults = (f"driver loop error: {exc!r}; torque off",)
+                if self._governor is not None:
+                    self._governor.force_off(f"driver loop error: {exc!r}")
+                if self._connected:
+                    self._hw_emergency_off()
+                    self._torque = False
+                if not isinstance(exc, Exception):
+                    raise
+
+    def _run(self) -> None:
+        period = 1.0 / self.params.rate_hz
+        next_s = self.clock()
+        while not self._stop.is_set():
+            self.tick()
+            next_s += period
+            delay = next_s - self.clock()
+            if delay < -5 * period:  # a stall: do not try to catch up
+                next_s = self.clock()
+                delay = 0.0
+            self._stop.wait(max(delay, 0.0))
+
+    def _tick_locked(self, now: float) -> None:
+        gov = self._require_open()
+        self.ticks += 1
+        if not self._connected:
+            if now >= self._next_retry_s:
+                self._try_connect(now, arm=False)
+            return
+        step = gov.step(now, self._q)
+        try:
+            if step.torque_on and not self._torque:
+                self._hw_torque(True, step.goal)
+                self._torque = True
+                self.log.info("driver: torque on, holding %s", np.round(step.goal, 4).tolist())
+            elif not step.torque_on and self._torque:
+                self._hw_torque(False, step.goal)
+                self._torque = False
+                self.log.warning("driver: torque off (%s)", gov.reason)
+            self._q = self._hw_exchange(step.goal) if self._torque else self._hw_read()
+            self._failed_ticks = 0
+            self._link_faults = ()
+            if self._poll_due():
+                hw = self._hw_poll()
+                if hw:
+                    if gov.phase != "off" or self._torque:
+                        self.log.error("driver: hardware error %s; torque off", "; ".join(hw))
+                        gov.force_off("hardware error")
+                        self._hw_torque(False, self._q)
+                        self._torque = False
+                self._faults = hw
+        except DriverFault as fault:
+            self._failed_ticks += 1
+            self._link_faults = (str(fault),)
+            self.log.warning("driver: %s (%d failed ticks in a row)", fault, self._failed_ticks)
+            if self._failed_ticks >= self.params.max_failed_ticks:
+                self._lose(now, str(fault))
+
+    def _poll_due(self) -> bool:
+        return True
+
+    def _try_connect(self, now: float, *, arm: bool) -> None:
+        gov = self._require_open()
+        try:
+            q = self._hw_connect()
+        except DriverFault as fault:
+            self._connected = False
+            self._link_faults = (str(fault),)
+            self._next_retry_s = now + self.params.retry_s
+            self.log.error("driver: cannot connect: %s; retrying every %.2f s", fault, self.params.retry_s)
+            return
+        if self._link_faults or not arm:
+            self.reconnects += 1
+        self._connected = True
+        self._torque = False
+        self._failed_ticks = 0
+        self._link_faults = ()
+        self._q = np.asarray(q, dtype=float)
+        if arm:
+            gov.arm(self._q, now)
+            try:
+                self._hw_torque(True, gov.goal)
+                self._torque = True
+            except DriverFault as fault:
+                self._link_faults = (str(fault),)
+                gov.force_off(str(fault))
+        else:
+            gov.force_off("reconnected; torque stays off until the next command")
+            self.log.warning("driver: reconnected; torque off until the next command")
+
+    def _lose(self, now: float, why: str) -> None:
+        gov = self._require_open()
+        self.log.error("driver: link lost (%s); torque off, reconnecting every %.2f s", why, self.params.retry_s)
+        gov.force_off(f"link lost: {why}")
+        self._hw_emergency_off()
+        self._torque = False
+        self._hw_disconnect()
+        self._connected = False
+        self._next_retry_s = now + self.params.retry_s
+
+    def _state(self) -> DriverState:
+        gov = self._governor
+        faults = list(self._link_faults) + list(self._faults)
+        if gov is not None and gov.phase != "active" and gov.reason and self._opened:
+            faults.append(gov.reason)
+        ok = self._connected and not self._link_faults and not self._faults
+        return DriverState(q=self._q.copy(), ok=ok, torque_on=self._torque, faults=tuple(faults))
+
+    def _require_open(self) -> SafetyGovernor:
+        if self._governor is None or not self._opened:
+            raise RuntimeError(f"{type(self).__name__}: call open(joints, crouch) before write/read/tick")
+        return self._governor
+
+    @property
+    def governor(self) -> SafetyGovernor:
+        """The safety state machine (for inspection)."""
+        return self._require_open()
+
+    def _configure(self, joints: tuple[JointSpec, ...]) -> None:  # noqa: B027 - optional hook
+        """Check the params against the joints (e.g. one servo id per joint); raise ValueError if not."""
+
+    # -- signals ----------------------------------------------------------------------------------
+
+    def _install_signals(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            self.log.info("driver: not in the main thread; SIGINT/SIGTERM handlers left to the host")
+            return
+        for sig in _SIGNALS:
+            self._prev_handlers[sig] = signal.getsignal(sig)
+            signal.signal(sig, self._on_signal)
+
+    def _restore_signals(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for sig, prev in self._prev_handlers.items():
+            if signal.getsignal(sig) == self._on_signal:
+                signal.signal(sig, prev if prev is not None else signal.SIG_DFL)
+        self._prev_handlers.clear()
+
+    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
+        name = signal.Signals(signum).name
+        self.log.warning("driver: %s received; torque off", name)
+        if self._lock.acquire(timeout=0.5):
+            try:
+                if self._governor is not None:
+                    self._governor.force_off(f"{name} received")
+                    self._governor.crouch_now(self.clock(), f"{name} received")
+                    self._governor.force_off(f"{name} received")
+                if self._connected:
+                    self._hw_emergency_off()
+                self._torque = False
+            finally:
+                self._lock.release()
+        prev = self._prev_handlers.get(signum)
+        self._restore_signals()
+        if callable(prev):
+            prev(signum, frame)
+        elif prev == signal.SIG_DFL or prev is None:
+            signal.signal(signum, signal.SIG_DFL)
+            signal.raise_signal(signum)

@@ -1,0 +1,54 @@
+"""The behaviour node: goals on change, and crouch on its own timer when intent goes stale."""
+
+from __future__ import annotations
+
+import time
+
+from bus_fixtures import peer_pair, wait_for
+
+from gazeintent.bus.session import Inbox
+from gazeintent.bus.topics import GOAL, INTENT, TASK_STATE
+from gazeintent.messages import MotionGoal, TaskObject
+from gazeintent.nodes.behaviour import BehaviourNode
+from gazeintent.plugins.behaviours import Follow
+from gazeintent.plugins.behaviours.decision import DecisionParams
+from gazeintent.roles import PluginContext
+
+
+def test_follow_then_stale_intent_sends_crouch() -> None:
+    node_bus, probe, _ = peer_pair()
+    behaviour = Follow(DecisionParams(stale_intent_s=0.3), PluginContext(node="behaviour"))
+    node = BehaviourNode(node_bus, behaviour, "follow", tick_hz=50)
+    node.start()
+    goals: list[MotionGoal] = []
+    inbox = Inbox(probe)
+    probe.subscribe(GOAL, inbox, goals.append)
+    try:
+        objects = (
+            TaskObject(id="s01", role="stock", kind=0, x_mm=10, y_mm=20, state="available"),
+            TaskObject(id="s02", role="stock", kind=1, x_mm=90, y_mm=20, state="available"),
+        )
+        probe.publisher(TASK_STATE, "task").publish(t=0.0, objects=objects, held=None, phase="pick", episode_start=time.time())
+        intents = probe.publisher(INTENT, "predictor")
+
+        def send() -> None:
+            intents.publish(
+                t=time.time(), phase="pick", predictor="x", probabilities={"s01": 0.2, "s02": 0.8}, top="s02",
+                window_end=0.0, compute_us=1.0,
+            )
+
+        assert wait_for(lambda: (send(), inbox.drain(0.02), any(g.kind == "target" for g in goals))[-1])
+        target = next(g for g in goals if g.kind == "target")
+        assert (target.object, target.target_mm, target.reason) == ("s02", (90.0, 20.0), "threshold")
+        n = len(goals)
+        time.sleep(0.1)
+        inbox.drain(0.02)
+        assert len(goals) == n  # no repeats while nothing changes
+        # the predictor goes silent: the node's own timer notices
+        assert wait_for(lambda: (inbox.drain(0.02), goals[-1].reason == "stale_intent")[-1])
+        assert goals[-1].kind == "crouch"
+    finally:
+        node.request_stop()
+        node.join(2.0)
+        node_bus.close()
+        probe.close()

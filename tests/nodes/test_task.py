@@ -1,0 +1,55 @@
+"""The task node: publishes the layout, applies events, refuses bad ones, answers late joiners."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+
+import pytest
+from bus_fixtures import peer_pair, wait_for
+
+from gazeintent.bus.session import Bus, Inbox
+from gazeintent.bus.topics import TASK_EVENT, TASK_STATE
+from gazeintent.messages import TaskState
+from gazeintent.nodes.task import TaskNode
+from gazeintent.task import TaskLayoutParams
+
+
+@pytest.fixture
+def task() -> Iterator[tuple[TaskNode, Bus]]:
+    node_bus, probe, _ = peer_pair()
+    node = TaskNode(node_bus, TaskLayoutParams(), seed=3, t0_s=100.0)
+    node.start()
+    yield node, probe
+    node.request_stop()
+    node.join(2.0)
+    node_bus.close()
+    probe.close()
+
+
+def test_late_joiner_gets_the_layout_and_events_change_it(task: tuple[TaskNode, Bus]) -> None:
+    node, probe = task
+    inbox = Inbox(probe)
+    states: list[TaskState] = []
+    time.sleep(0.2)
+    probe.subscribe(TASK_STATE, inbox, states.append)  # after the first publication: the queryable answers
+    assert wait_for(lambda: (inbox.drain(0.02), bool(states))[-1])
+    first = states[0]
+    assert first.phase == "pick" and first.held is None
+    stock = next(o for o in first.objects if o.role == "stock" and o.state == "available")
+    events = probe.publisher(TASK_EVENT, "gaze")
+    events.publish(t=101.0, action="pick", object=stock.id, piece=stock.id)
+    assert wait_for(lambda: (inbox.drain(0.02), states[-1].phase == "place")[-1])
+    assert states[-1].held == stock.id and states[-1].episode_start == 101.0
+    # a second pick while holding is refused: counted, state unchanged, node alive
+    events.publish(t=103.0, action="pick", object="s02", piece="s02")
+    assert wait_for(lambda: node.refused == 1)
+    assert node.running and node.state is not None and node.state.held == stock.id
+    assert node.stats()["applied"] == 1
+
+
+def test_garbage_on_task_event_is_counted(task: tuple[TaskNode, Bus]) -> None:
+    node, probe = task
+    probe.session.put(TASK_EVENT.full_key(probe.namespace), b"pick s01 please")
+    assert wait_for(lambda: node.bus.invalid.get("task/event", 0) == 1)
+    assert node.running and node.errors == 0
