@@ -14,9 +14,8 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
-
 from gazeintent.frames import SurfacePose
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 __all__ = [
     "NODE_KINDS",
@@ -66,7 +65,9 @@ class BusConfig(_Section):
     @classmethod
     def _plain_namespace(cls, value: str) -> str:
         if not value or any(c in value for c in "*$?#") or value.startswith("/") or value.endswith("/"):
-            raise ValueError("namespace must be a plain key like 'gazeintent/default' (no wildcards, no edge '/')")
+            raise ValueError(
+                "namespace must be a plain key like 'gazeintent/default' (no wildcards, no edge '/')"
+            )
         return value
 
 
@@ -118,7 +119,9 @@ class RunSection(_Section):
     nodes: tuple[NodeKind, ...] = NODE_KINDS
     seed: int | None = 0
     data_dir: Path = Field(
-        default_factory=lambda: Path(os.environ.get("GAZEINTENT_DATA_DIR", Path.home() / ".cache" / "gazeintent"))
+        default_factory=lambda: Path(
+            os.environ.get("GAZEINTENT_DATA_DIR", Path.home() / ".cache" / "gazeintent")
+        )
     )
     stop_when_done: bool = True
 

@@ -51,7 +51,8 @@ class SurfacePose(BaseModel):
 
     def to_world(self, x_mm: float, y_mm: float) -> FloatArray:
         """World position (m), shape (3,), of the surface point (x_mm, y_mm)."""
-        return np.asarray(self.origin_m, dtype=float) + self.rotation[:, :2] @ np.array([x_mm, y_mm]) / 1000.0
+        offset = self.rotation[:, :2] @ np.array([x_mm, y_mm]) / 1000.0
+        return np.asarray(np.asarray(self.origin_m, dtype=float) + offset, dtype=float)
 
     def to_surface(self, p_world_m: FloatArray) -> tuple[float, float]:
         """Surface coordinates (mm) of the projection of a world point (m) onto the surface plane."""

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Annotated, ClassVar, Literal, Self
+from typing import Annotated, Any, ClassVar, Literal, Self
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema, model_validator
 
@@ -42,7 +42,9 @@ def _null_to_nan(value: object) -> object:
 NanFloat = Annotated[
     float,
     BeforeValidator(_null_to_nan),
-    WithJsonSchema({"anyOf": [{"type": "number"}, {"type": "null"}], "description": "null (NaN) when unknown"}),
+    WithJsonSchema(
+        {"anyOf": [{"type": "number"}, {"type": "null"}], "description": "null (NaN) when unknown"}
+    ),
 ]
 Vec3 = tuple[float, float, float]
 
@@ -75,10 +77,15 @@ class Message(BaseModel):
     header: Header
 
     @classmethod
-    def make(cls, *, seq: int = 0, source: str = "local", stamp_ns: int | None = None, **fields: object) -> Self:
+    def make(
+        cls, *, seq: int = 0, source: str = "local", stamp_ns: int | None = None, **fields: Any
+    ) -> Self:
         """Build a message with a header filled in for this class (``stamp_ns`` defaults to now)."""
         header = Header(
-            schema_=cls.SCHEMA, seq=seq, source=source, stamp_ns=time.time_ns() if stamp_ns is None else stamp_ns
+            schema_=cls.SCHEMA,
+            seq=seq,
+            source=source,
+            stamp_ns=time.time_ns() if stamp_ns is None else stamp_ns,
         )
         return cls(header=header, **fields)
 
@@ -224,7 +231,9 @@ class MotionGoal(Message):
     SCHEMA: ClassVar[str] = "gazeintent.MotionGoal/1"
 
     t: float
-    mode: str = Field(min_length=1, description="the behaviour's mode: follow, rebel, random, or a plugin's own")
+    mode: str = Field(
+        min_length=1, description="the behaviour's mode: follow, rebel, random, or a plugin's own"
+    )
     kind: Literal["target", "crouch"]
     object: str | None = None
     target_mm: tuple[float, float] | None = None

@@ -18,11 +18,9 @@ import importlib.metadata
 import logging
 import os
 from dataclasses import dataclass
-from typing import Any, Generic, TypeVar, cast
+from typing import Any, Generic, TypeVar
 
 import pluggy
-from pydantic import ValidationError
-
 from gazeintent import hookspecs
 from gazeintent.roles import (
     ROLES,
@@ -35,6 +33,7 @@ from gazeintent.roles import (
     Predictor,
     Role,
 )
+from pydantic import ValidationError
 
 __all__ = ["BUILTIN_MODULES", "PluginError", "PluginHost", "PluginInfo"]
 
@@ -93,7 +92,9 @@ class PluginHost:
     :param builtins: the built-in plugin modules to register.
     """
 
-    def __init__(self, *, load_entry_points: bool = True, builtins: tuple[str, ...] = BUILTIN_MODULES) -> None:
+    def __init__(
+        self, *, load_entry_points: bool = True, builtins: tuple[str, ...] = BUILTIN_MODULES
+    ) -> None:
         self.pm = pluggy.PluginManager(hookspecs.PROJECT)
         self.pm.add_hookspecs(hookspecs)
         self._tracing = bool(os.environ.get("GAZEINTENT_TRACE_HOOKS"))
@@ -129,7 +130,11 @@ class PluginHost:
                     plugin = ep.load()
                 except Exception as err:
                     log.error(
-                        "cannot load plugin %r from distribution %s (%s): %s; skipping it", ep.name, dist_name, ep.value, err
+                        "cannot load plugin %r from distribution %s (%s): %s; skipping it",
+                        ep.name,
+                        dist_name,
+                        ep.value,
+                        err,
                     )
                     continue
                 self.pm.register(plugin, name=ep.name)
@@ -186,7 +191,9 @@ class PluginHost:
             raise PluginError(f"no {role} plugin named {name!r}; available {role} plugins: {names}")
         return plugins[name]
 
-    def create(self, role: Role, name: str, params: dict[str, Any], context: PluginContext, where: str) -> Any:
+    def create(
+        self, role: Role, name: str, params: dict[str, Any], context: PluginContext, where: str
+    ) -> Any:
         """Build plugin ``name`` of ``role`` with ``params`` validated by its ``Params`` model.
 
         :param where: the config location of the params, for messages (e.g. ``"[predictor] params"``).
@@ -222,4 +229,6 @@ class PluginHost:
 
     def listing(self) -> dict[str, dict[str, str]]:
         """Plugin name → distribution, by role (the ``gazeintent plugins --json`` shape)."""
-        return {role: {n: i.distribution for n, i in self.available(cast(Role, role)).items()} for role in ROLES}
+        return {
+            role: {n: i.distribution for n, i in self.available(role).items()} for role in ROLES
+        }

@@ -19,16 +19,15 @@ from typing import ClassVar, Literal, Protocol
 
 import numpy as np
 import numpy.typing as npt
-from pydantic import BaseModel, ConfigDict
-
 from gazeintent.frames import SurfacePose
 from gazeintent.messages import GazeSample, HandlePose, Intent, MotionGoal, TaskState
+from pydantic import BaseModel, ConfigDict
 
 __all__ = [
     "ROLES",
-    "FloatArray",
     "Behaviour",
     "DriverState",
+    "FloatArray",
     "GazeOutput",
     "GazeSource",
     "IKSolution",
@@ -36,8 +35,8 @@ __all__ = [
     "Kinematics",
     "MotorDriver",
     "Plugin",
-    "PluginParams",
     "PluginContext",
+    "PluginParams",
     "Prediction",
     "Predictor",
     "Role",
@@ -124,7 +123,11 @@ class GazeOutput(Protocol):
         """Publish one task event (a simulated hand's action), wall clock t in s."""
 
     def handle_pose(
-        self, *, t: float, position_m: tuple[float, float, float], orientation_xyzw: tuple[float, float, float, float]
+        self,
+        *,
+        t: float,
+        position_m: tuple[float, float, float],
+        orientation_xyzw: tuple[float, float, float, float],
     ) -> None:
         """Publish the handle's pose in the world frame (for sources that simulate the hand too)."""
 
@@ -141,10 +144,10 @@ class GazeSource(Plugin, ABC):
     def run(self, out: GazeOutput, stop: Event) -> None:
         """Produce samples into ``out`` until ``stop`` is set (or the source ends)."""
 
-    def on_task_state(self, state: TaskState) -> None:  # noqa: B027 - optional hook, no-op by default
+    def on_task_state(self, state: TaskState) -> None:
         """Observe the task's state (a simulated participant plans with it). Called from the node thread."""
 
-    def on_goal(self, goal: MotionGoal) -> None:  # noqa: B027 - optional hook, no-op by default
+    def on_goal(self, goal: MotionGoal) -> None:
         """Observe where the robot's tip is going (a simulated participant may adapt to it)."""
 
     def finished(self) -> bool:

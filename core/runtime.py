@@ -88,26 +88,42 @@ class Runtime:
                 raise PluginError(f"{c.source}: [task] params: {err}") from None
             return TaskNode(bus, params, seed=c.run.seed, t0_s=time.time())
         if kind == "gaze":
-            src = self.host.create("gaze", c.gaze.plugin, c.gaze.params, self._context("gaze"), "[gaze] params")
+            src = self.host.create(
+                "gaze", c.gaze.plugin, c.gaze.params, self._context("gaze"), "[gaze] params"
+            )
             node: Node = GazeNode(bus, src)
             node.plugin_name = c.gaze.plugin
             return node
         if kind == "predictor":
             pred = self.host.create(
-                "predictor", c.predictor.plugin, c.predictor.params, self._context("predictor"), "[predictor] params"
+                "predictor",
+                c.predictor.plugin,
+                c.predictor.params,
+                self._context("predictor"),
+                "[predictor] params",
             )
             return PredictorNode(bus, pred, c.predictor.plugin)
         if kind == "behaviour":
             beh = self.host.create(
-                "behaviour", c.behaviour.plugin, c.behaviour.params, self._context("behaviour"), "[behaviour] params"
+                "behaviour",
+                c.behaviour.plugin,
+                c.behaviour.params,
+                self._context("behaviour"),
+                "[behaviour] params",
             )
             return BehaviourNode(bus, beh, c.behaviour.plugin, tick_hz=c.behaviour.tick_hz)
         if kind == "actuator":
             a = c.actuator
             kin = self.host.create(
-                "kinematics", a.kinematics, a.kinematics_params, self._context("actuator"), "[actuator] kinematics_params"
+                "kinematics",
+                a.kinematics,
+                a.kinematics_params,
+                self._context("actuator"),
+                "[actuator] kinematics_params",
             )
-            drv = self.host.create("driver", a.driver, a.params, self._context("actuator"), "[actuator] params")
+            drv = self.host.create(
+                "driver", a.driver, a.params, self._context("actuator"), "[actuator] params"
+            )
             return ActuatorNode(bus, kin, drv, (a.kinematics, a.driver), rate_hz=a.rate_hz)
         raise PluginError(f"unknown node kind {kind!r}; known: {', '.join(NODE_KINDS)}")
 
@@ -215,8 +231,16 @@ class Runtime:
         task = self.nodes.get("task")
         pred = self.nodes.get("predictor")
         beh = self.nodes.get("behaviour")
-        state = task.state if isinstance(task, TaskNode) else (beh.state if isinstance(beh, BehaviourNode) else None)
-        intent = pred.latest if isinstance(pred, PredictorNode) else (beh.intent if isinstance(beh, BehaviourNode) else None)
+        state = (
+            task.state
+            if isinstance(task, TaskNode)
+            else (beh.state if isinstance(beh, BehaviourNode) else None)
+        )
+        intent = (
+            pred.latest
+            if isinstance(pred, PredictorNode)
+            else (beh.intent if isinstance(beh, BehaviourNode) else None)
+        )
         goal = beh.latest if isinstance(beh, BehaviourNode) else None
         goal_text = None
         if goal is not None:
@@ -225,7 +249,9 @@ class Runtime:
             elapsed_s=now - self._started_at,
             gaze_hz=self._gaze_hz,
             phase=state.phase if state else None,
-            placed=sum(1 for o in state.objects if o.role == "stock" and o.state == "used") if state else None,
+            placed=sum(1 for o in state.objects if o.role == "stock" and o.state == "used")
+            if state
+            else None,
             top=intent.top if intent else None,
             top_p=intent.probabilities.get(intent.top) if intent and intent.top else None,
             goal=goal_text,

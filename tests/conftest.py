@@ -13,6 +13,8 @@ from pathlib import Path
 import pytest
 
 os.environ["GAZEINTENT_LOAD_PLUGINS"] = ""
+# Lab Streaming Layer discovery stays on this machine (read by liblsl when it first loads)
+os.environ["LSLAPICFG"] = str(Path(__file__).parent / "support" / "lsl_api.cfg")
 
 
 @pytest.fixture(scope="session", autouse=True)

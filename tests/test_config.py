@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from gazeintent.config import NODE_KINDS, ConfigError, apply_override, load_config
 
 
@@ -24,7 +23,7 @@ def test_overrides_parse_toml_literals_and_plain_strings() -> None:
         None,
         [
             "predictor.plugin=huang",
-            "bus.listen=[\"tcp/127.0.0.1:7450\"]",
+            'bus.listen=["tcp/127.0.0.1:7450"]',
             "behaviour.params.threshold=0.7",
             "run.seed=7",
             "actuator.params.port=/dev/pts/3",
@@ -40,7 +39,9 @@ def test_overrides_parse_toml_literals_and_plain_strings() -> None:
 
 def test_file_then_overrides(tmp_path: Path) -> None:
     path = tmp_path / "rig.toml"
-    path.write_text('[bus]\nnamespace = "gazeintent/lab2"\n[gaze]\nplugin = "replay"\n[run]\nnodes = ["gaze"]\n')
+    path.write_text(
+        '[bus]\nnamespace = "gazeintent/lab2"\n[gaze]\nplugin = "replay"\n[run]\nnodes = ["gaze"]\n'
+    )
     c = load_config(path, ["gaze.plugin=sim"])
     assert c.bus.namespace == "gazeintent/lab2" and c.gaze.plugin == "sim" and c.run.nodes == ("gaze",)
     assert str(path) in c.source
@@ -59,8 +60,8 @@ def test_unknown_key_names_the_key_and_the_file(tmp_path: Path) -> None:
     ("override", "needle"),
     [
         ("bus.mode=satellite", "bus.mode"),
-        ("run.nodes=[\"gaze\", \"gaze\"]", "twice"),
-        ("run.nodes=[\"camera\"]", "run.nodes"),
+        ('run.nodes=["gaze", "gaze"]', "twice"),
+        ('run.nodes=["camera"]', "run.nodes"),
         ("bus.namespace=gazeintent/*", "namespace"),
         ("actuator.rate_hz=-1", "actuator.rate_hz"),
     ],

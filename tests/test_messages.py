@@ -6,8 +6,6 @@ import json
 import math
 
 import pytest
-from pydantic import ValidationError
-
 from gazeintent.messages import (
     MESSAGE_TYPES,
     GazeSample,
@@ -21,9 +19,17 @@ from gazeintent.messages import (
     TaskObject,
     TaskState,
 )
+from pydantic import ValidationError
 
 EXAMPLES: dict[type[Message], dict[str, object]] = {
-    GazeSample: {"t_device": 1.0, "t_host": 2.0, "x_mm": 10.0, "y_mm": 20.0, "valid": True, "eye": "simulated"},
+    GazeSample: {
+        "t_device": 1.0,
+        "t_host": 2.0,
+        "x_mm": 10.0,
+        "y_mm": 20.0,
+        "valid": True,
+        "eye": "simulated",
+    },
     HandlePose: {"t": 1.0, "position_m": (0.1, 0.2, 0.3), "orientation_xyzw": (0.0, 0.0, 0.0, 1.0)},
     TaskEvent: {"t": 1.0, "action": "pick", "object": "s01", "piece": "s01"},
     TaskState: {
@@ -42,7 +48,14 @@ EXAMPLES: dict[type[Message], dict[str, object]] = {
         "window_end": 1.0,
         "compute_us": 12.0,
     },
-    MotionGoal: {"t": 1.0, "mode": "follow", "kind": "target", "object": "s01", "target_mm": (1.0, 2.0), "reason": "threshold"},
+    MotionGoal: {
+        "t": 1.0,
+        "mode": "follow",
+        "kind": "target",
+        "object": "s01",
+        "target_mm": (1.0, 2.0),
+        "reason": "threshold",
+    },
     JointCommand: {"t": 1.0, "q": (0.0, 0.1), "names": ("j1", "j2")},
     JointState: {"t": 1.0, "q": (0.0, 0.1), "names": ("j1", "j2")},
 }
@@ -71,7 +84,7 @@ def test_frozen_and_no_unknown_fields(cls: type[Message]) -> None:
 
 def test_wrong_schema_in_header_is_refused() -> None:
     wire = GazeSample.make(**EXAMPLES[GazeSample]).model_dump_json().replace("GazeSample/1", "GazeSample/2")
-    with pytest.raises(ValidationError, match="expected 'gazeintent.GazeSample/1'"):
+    with pytest.raises(ValidationError, match=r"expected 'gazeintent\.GazeSample/1'"):
         GazeSample.model_validate_json(wire)
 
 

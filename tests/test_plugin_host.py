@@ -7,7 +7,6 @@ import types
 import pytest
 import thirdparty_plugins
 from fake_distributions import FakeDist, FakeEntryPoint, install_fake
-
 from gazeintent import hookimpl
 from gazeintent.plugin_host import PluginError, PluginHost
 from gazeintent.roles import ROLES, PluginContext
@@ -24,7 +23,10 @@ def test_builtins_are_listed_by_role_with_their_distribution() -> None:
 
 def test_unknown_plugin_lists_the_available_ones() -> None:
     host = PluginHost()
-    with pytest.raises(PluginError, match="no behaviour plugin named 'obey'; available behaviour plugins: follow, random, rebel"):
+    with pytest.raises(
+        PluginError,
+        match="no behaviour plugin named 'obey'; available behaviour plugins: follow, random, rebel",
+    ):
         host.get("behaviour", "obey")
 
 
@@ -56,15 +58,21 @@ def test_entry_points_are_skipped_unless_listed(monkeypatch: pytest.MonkeyPatch)
     assert "fixed" in PluginHost().listing()["gaze"]
 
 
-def test_a_broken_distribution_is_reported_and_skipped(monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture) -> None:
-    install_fake(monkeypatch, FakeDist("broken-dist", [FakeEntryPoint("broken", "no_such_module_anywhere")]), EXTRAS)
+def test_a_broken_distribution_is_reported_and_skipped(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    install_fake(
+        monkeypatch, FakeDist("broken-dist", [FakeEntryPoint("broken", "no_such_module_anywhere")]), EXTRAS
+    )
     monkeypatch.delenv("GAZEINTENT_LOAD_PLUGINS")
     host = PluginHost()
     assert "fixed" in host.listing()["gaze"]
     assert "broken-dist" in caplog.text
 
 
-def test_a_builtin_name_cannot_be_taken_over(monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture) -> None:
+def test_a_builtin_name_cannot_be_taken_over(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
     impostor = types.ModuleType("impostor")
 
     from gazeintent.plugins.behaviours import Rebel
@@ -88,7 +96,9 @@ def test_misspelt_hook_fails_loudly(monkeypatch: pytest.MonkeyPatch) -> None:
         PluginHost()
 
 
-def test_a_class_of_the_wrong_role_is_refused(monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture) -> None:
+def test_a_class_of_the_wrong_role_is_refused(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
     wrong = types.ModuleType("wrong")
     wrong.gazeintent_predictors = hookimpl(lambda: {"fixed": thirdparty_plugins.FixedGaze})  # type: ignore[attr-defined]
     monkeypatch.setitem(__import__("sys").modules, "wrong", wrong)
@@ -98,7 +108,9 @@ def test_a_class_of_the_wrong_role_is_refused(monkeypatch: pytest.MonkeyPatch, c
     assert "not a subclass of Predictor" in caplog.text
 
 
-def test_hook_tracing_can_be_switched_on(monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture) -> None:
+def test_hook_tracing_can_be_switched_on(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
     monkeypatch.setenv("GAZEINTENT_TRACE_HOOKS", "1")
     caplog.set_level("INFO", logger="gazeintent.plugins")
     PluginHost().listing()

@@ -8,7 +8,6 @@ import time
 import pytest
 import thirdparty_plugins
 from fake_distributions import FakeDist, FakeEntryPoint, install_fake
-
 from gazeintent.config import load_config
 from gazeintent.plugin_host import PluginError, PluginHost
 from gazeintent.runtime import Runtime
@@ -18,7 +17,10 @@ NODES = '["task", "behaviour", "predictor", "gaze"]'
 
 @pytest.fixture
 def extras(monkeypatch: pytest.MonkeyPatch) -> PluginHost:
-    install_fake(monkeypatch, FakeDist(thirdparty_plugins.DISTRIBUTION, [FakeEntryPoint("extras", "thirdparty_plugins")]))
+    install_fake(
+        monkeypatch,
+        FakeDist(thirdparty_plugins.DISTRIBUTION, [FakeEntryPoint("extras", "thirdparty_plugins")]),
+    )
     monkeypatch.setenv("GAZEINTENT_LOAD_PLUGINS", thirdparty_plugins.DISTRIBUTION)
     return PluginHost()
 
@@ -38,12 +40,22 @@ def test_third_party_plugins_run_when_selected_by_config(extras: PluginHost) -> 
     summary = runtime.summary(ended)
     assert ended == "duration"
     assert took < 2.0
-    assert summary["plugins"] == {"task": "block-copy", "behaviour": "follow", "predictor": "uniform", "gaze": "fixed"}
+    assert summary["plugins"] == {
+        "task": "block-copy",
+        "behaviour": "follow",
+        "predictor": "uniform",
+        "gaze": "fixed",
+    }
     assert summary["samples"] > 50 and summary["intents"] > 50
     # uniform P = 1/n_candidates < threshold: crouch until the 1.3 s decision time (not reached in 1 s)
     assert summary["goals"] >= 1
     assert summary["stats"]["behaviour"]["by_reason"].get("target/threshold", 0) == 0
-    assert summary["invalid"] == {} and summary["node_errors"] == {"task": 0, "behaviour": 0, "predictor": 0, "gaze": 0}
+    assert summary["invalid"] == {} and summary["node_errors"] == {
+        "task": 0,
+        "behaviour": 0,
+        "predictor": 0,
+        "gaze": 0,
+    }
     assert thirdparty_plugins.calls[0] == "configured"
     assert "started gaze fixed" in thirdparty_plugins.calls and "stopped task" in thirdparty_plugins.calls
 
@@ -51,13 +63,15 @@ def test_third_party_plugins_run_when_selected_by_config(extras: PluginHost) -> 
 def test_unknown_plugin_stops_start_up_before_the_bus_opens(extras: PluginHost) -> None:
     config = load_config(None, [f"run.nodes={NODES}", "gaze.plugin=fixed", "predictor.plugin=psychic"])
     runtime = Runtime(config, extras)
-    with pytest.raises(PluginError, match="available predictor plugins: .*uniform"):
+    with pytest.raises(PluginError, match=r"available predictor plugins: .*uniform"):
         runtime.start()
     assert runtime.bus is None
 
 
 def test_bad_plugin_param_names_the_key_and_leaves_nothing_running(extras: PluginHost) -> None:
-    config = load_config(None, [f"run.nodes={NODES}", "gaze.plugin=fixed", "gaze.params.rate=5", "predictor.plugin=uniform"])
+    config = load_config(
+        None, [f"run.nodes={NODES}", "gaze.plugin=fixed", "gaze.params.rate=5", "predictor.plugin=uniform"]
+    )
     runtime = Runtime(config, extras)
     with pytest.raises(PluginError, match=r"\[gaze\] params.*\n  rate: unknown key"):
         runtime.start()

@@ -5,9 +5,8 @@ from __future__ import annotations
 import json
 from typing import TypeVar
 
-from pydantic import ValidationError
-
 from gazeintent.messages import Message
+from pydantic import ValidationError
 
 __all__ = ["JSON", "DecodeError", "decode", "encode", "encoding_for"]
 

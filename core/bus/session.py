@@ -22,7 +22,6 @@ from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
 
 import zenoh
-
 from gazeintent.bus.codec import DecodeError, decode, encode, encoding_for
 from gazeintent.bus.topics import Topic
 from gazeintent.config import BusConfig
@@ -154,8 +153,9 @@ class Bus:
             raise
         except Exception as err:
             raise BusError(
-                f"cannot open the Zenoh session (mode {self.settings.mode}, listen {list(self.settings.listen)}, "
-                f"connect {list(self.settings.connect)}): {err}. Check bus.listen/bus.connect, or whether the "
+                f"cannot open the Zenoh session (mode {self.settings.mode}, "
+                f"listen {list(self.settings.listen)}, connect {list(self.settings.connect)}): {err}. "
+                "Check bus.listen/bus.connect, or whether the "
                 "port is already in use."
             ) from None
         self.invalid: dict[str, int] = defaultdict(int)
@@ -178,7 +178,9 @@ class Bus:
 
     # -- receiving ----------------------------------------------------------------------------
 
-    def subscribe(self, topic: Topic[M], inbox: Inbox, handler: Callable[[M], None], *, fetch_latest: bool = True) -> None:
+    def subscribe(
+        self, topic: Topic[M], inbox: Inbox, handler: Callable[[M], None], *, fetch_latest: bool = True
+    ) -> None:
         """Deliver every valid ``topic`` message to ``handler`` on the inbox owner's thread.
 
         For latched topics with ``fetch_latest``, the current value is also fetched from the
@@ -187,7 +189,7 @@ class Bus:
         key = topic.full_key(self.namespace)
 
         def on_sample(sample: zenoh.Sample) -> None:
-            inbox.put(_Raw(topic, sample.payload.to_bytes(), str(sample.encoding), handler))  # type: ignore[arg-type]
+            inbox.put(_Raw(topic, sample.payload.to_bytes(), str(sample.encoding), handler))
 
         self._entities.append(self.session.declare_subscriber(key, on_sample))
         if topic.latched and fetch_latest:
@@ -219,7 +221,7 @@ class Bus:
         key = topic.full_key(self.namespace)
         for reply in self.session.get(key, timeout=timeout_s):
             if reply.ok is not None:
-                message = self._decode(topic, reply.ok.payload.to_bytes(), str(reply.ok.encoding))  # type: ignore[arg-type]
+                message = self._decode(topic, reply.ok.payload.to_bytes(), str(reply.ok.encoding))
                 if message is not None:
                     return message
         return None

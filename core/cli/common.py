@@ -7,10 +7,9 @@ from pathlib import Path
 from typing import Annotated, NoReturn
 
 import typer
+from gazeintent.config import Config, ConfigError, load_config
 from rich.console import Console
 from rich.logging import RichHandler
-
-from gazeintent.config import Config, ConfigError, load_config
 
 __all__ = ["ConfigOpt", "SetOpt", "fail", "load", "setup_logging", "stderr"]
 
@@ -18,14 +17,20 @@ stderr = Console(stderr=True)
 
 ConfigOpt = Annotated[
     Path | None,
-    typer.Option("--config", "-c", help="TOML config file (default: the embedded one-process default).", show_default=False),
+    typer.Option(
+        "--config",
+        "-c",
+        help="TOML config file (default: the embedded one-process default).",
+        show_default=False,
+    ),
 ]
 SetOpt = Annotated[
     list[str] | None,
     typer.Option(
         "--set",
         "-s",
-        help="Override a config value, KEY=VALUE with a TOML literal value, e.g. --set predictor.plugin=huang "
+        help="Override a config value, KEY=VALUE with a TOML literal value, "
+        "e.g. --set predictor.plugin=huang "
         "--set bus.listen='[\"tcp/127.0.0.1:7447\"]'. Repeatable.",
         show_default=False,
     ),

@@ -30,7 +30,9 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-bench = typer.Typer(help="Benchmarks that print JSON (medians and percentiles, with a raw reference).", no_args_is_help=True)
+bench = typer.Typer(
+    help="Benchmarks that print JSON (medians and percentiles, with a raw reference).", no_args_is_help=True
+)
 app.add_typer(bench, name="bench")
 
 

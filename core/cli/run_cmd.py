@@ -9,15 +9,14 @@ from types import FrameType
 from typing import Annotated, Any
 
 import typer
-from rich.console import Console
-from rich.live import Live
-from rich.table import Table
-from rich.text import Text
-
 from gazeintent.bus.session import BusError
 from gazeintent.cli.common import ConfigOpt, SetOpt, fail, load, setup_logging, stderr
 from gazeintent.plugin_host import PluginError
 from gazeintent.runtime import Runtime, Status
+from rich.console import Console
+from rich.live import Live
+from rich.table import Table
+from rich.text import Text
 
 __all__ = ["register", "run"]
 
@@ -62,9 +61,14 @@ def run(
         str | None, typer.Option("--nodes", help="Comma-separated node kinds to run here, e.g. gaze,task.")
     ] = None,
     duration: Annotated[
-        float | None, typer.Option("--duration", min=0.0, help="Stop after this many seconds (default: when the task is done).")
+        float | None,
+        typer.Option(
+            "--duration", min=0.0, help="Stop after this many seconds (default: when the task is done)."
+        ),
     ] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the summary as one JSON object, no status line.")] = False,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the summary as one JSON object, no status line.")
+    ] = False,
     log_level: Annotated[str, typer.Option("--log-level", help="debug, info, warning or error.")] = "warning",
 ) -> None:
     """Run gazeintent: by default all five nodes in this process, a simulated participant solving the
@@ -94,8 +98,12 @@ def run(
         if as_json or not stderr.is_terminal:
             ended = runtime.wait(duration_s=duration, stop=stop)
         else:
-            with Live(_status_text(runtime.status()), console=stderr, refresh_per_second=4, transient=False) as live:
-                ended = runtime.wait(duration_s=duration, stop=stop, on_status=lambda s: live.update(_status_text(s)))
+            with Live(
+                _status_text(runtime.status()), console=stderr, refresh_per_second=4, transient=False
+            ) as live:
+                ended = runtime.wait(
+                    duration_s=duration, stop=stop, on_status=lambda s: live.update(_status_text(s))
+                )
     finally:
         runtime.stop()
         for s, handler in previous.items():

@@ -7,7 +7,6 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-
 from gazeintent.bus.codec import encoding_for
 from gazeintent.messages import MESSAGE_TYPES
 
@@ -29,7 +28,9 @@ def write_schemas(folder: Path) -> list[Path]:
 
 
 def schema(
-    folder: Annotated[Path, typer.Argument(help="Folder to write the schema files into (created if missing).")],
+    folder: Annotated[
+        Path, typer.Argument(help="Folder to write the schema files into (created if missing).")
+    ],
 ) -> None:
     """Write one JSON Schema per message (GazeSample, Intent, ...) with its schema name and Zenoh encoding."""
     for path in write_schemas(folder):

@@ -13,7 +13,6 @@ from typing import Annotated, Any
 
 import numpy as np
 import typer
-
 from gazeintent.bus.session import Bus, BusError, Inbox
 from gazeintent.bus.topics import TOPICS, topic_for_key
 from gazeintent.cli.common import ConfigOpt, SetOpt, fail, load, setup_logging
@@ -21,13 +20,21 @@ from gazeintent.messages import Message
 
 __all__ = ["hz", "hz_report", "register"]
 
-topics_app = typer.Typer(help="Inspect topics of a running system (echo messages, measure rates).", no_args_is_help=True)
+topics_app = typer.Typer(
+    help="Inspect topics of a running system (echo messages, measure rates).", no_args_is_help=True
+)
 
 ConnectOpt = Annotated[
     list[str] | None,
-    typer.Option("--connect", help="Endpoint of a running system, e.g. tcp/127.0.0.1:7447. Repeatable.", show_default=False),
+    typer.Option(
+        "--connect",
+        help="Endpoint of a running system, e.g. tcp/127.0.0.1:7447. Repeatable.",
+        show_default=False,
+    ),
 ]
-KeyArg = Annotated[str, typer.Argument(help=f"Topic key under the namespace: {', '.join(t.key for t in TOPICS)}.")]
+KeyArg = Annotated[
+    str, typer.Argument(help=f"Topic key under the namespace: {', '.join(t.key for t in TOPICS)}.")
+]
 
 
 def _open(config: Any, set_: list[str] | None, connect: list[str] | None) -> Bus:
@@ -52,8 +59,12 @@ def echo(
     config: ConfigOpt = None,
     set_: SetOpt = None,
     connect: ConnectOpt = None,
-    count: Annotated[int | None, typer.Option("--count", "-n", min=1, help="Stop after this many messages.")] = None,
-    duration: Annotated[float | None, typer.Option("--duration", min=0.0, help="Stop after this many seconds.")] = None,
+    count: Annotated[
+        int | None, typer.Option("--count", "-n", min=1, help="Stop after this many messages.")
+    ] = None,
+    duration: Annotated[
+        float | None, typer.Option("--duration", min=0.0, help="Stop after this many seconds.")
+    ] = None,
 ) -> None:
     """Print every valid message of a topic as one JSON line (invalid ones are counted and logged)."""
     setup_logging("warning")
@@ -81,7 +92,9 @@ def echo(
         bus.close()
 
 
-def hz_report(arrivals_s: list[float], nominal_hz: float | None, dropped: int, invalid: int) -> dict[str, Any]:
+def hz_report(
+    arrivals_s: list[float], nominal_hz: float | None, dropped: int, invalid: int
+) -> dict[str, Any]:
     """Rate and jitter of arrival times (s).
 
     :param arrivals_s: receive times, increasing, shape (n,).
@@ -114,9 +127,15 @@ def hz(
     config: ConfigOpt = None,
     set_: SetOpt = None,
     connect: ConnectOpt = None,
-    duration: Annotated[float, typer.Option("--duration", min=0.1, help="Measure for this many seconds.")] = 5.0,
-    nominal: Annotated[float | None, typer.Option("--nominal", help="Expected rate in Hz (default: from the data).")] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object at the end instead of lines.")] = False,
+    duration: Annotated[
+        float, typer.Option("--duration", min=0.1, help="Measure for this many seconds.")
+    ] = 5.0,
+    nominal: Annotated[
+        float | None, typer.Option("--nominal", help="Expected rate in Hz (default: from the data).")
+    ] = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print one JSON object at the end instead of lines.")
+    ] = False,
 ) -> None:
     """Measure a topic's rate, its jitter against the nominal rate, and drops seen as gaps in seq."""
     setup_logging("warning")
@@ -135,7 +154,9 @@ def hz(
                 r = hz_report(arrivals, nominal, bus.dropped.get(topic.key, 0), bus.invalid.get(topic.key, 0))
                 rate = "-" if r["rate_hz"] is None else f"{r['rate_hz']:.1f}"
                 jitter = "-" if r["jitter_ms"] is None else f"{r['jitter_ms']:.2f}"
-                typer.echo(f"{topic.key}: {r['count']} msgs, {rate} Hz, jitter {jitter} ms, dropped {r['dropped']}")
+                typer.echo(
+                    f"{topic.key}: {r['count']} msgs, {rate} Hz, jitter {jitter} ms, dropped {r['dropped']}"
+                )
     except KeyboardInterrupt:
         pass
     finally:
@@ -145,7 +166,9 @@ def hz(
     if as_json:
         typer.echo(json.dumps(report))
     elif report["count"] == 0:
-        typer.echo(f"{topic.key}: no messages in {duration:.1f} s (is the system running and reachable?)", err=True)
+        typer.echo(
+            f"{topic.key}: no messages in {duration:.1f} s (is the system running and reachable?)", err=True
+        )
     else:
         typer.echo(json.dumps(report, indent=2))
 

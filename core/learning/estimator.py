@@ -156,9 +156,9 @@ class VapSVC(ClassifierMixin, BaseEstimator):
         """Platt-scaled probabilities, shape (n, 2), columns in ``classes_`` order."""
         check_is_fitted(self)
         X = validate_data(self, X, dtype=np.float64, reset=False)
-        return self.proba_fromraw_decision(self.raw_decision(X))
+        return self.proba_from_decision(self.raw_decision(X))
 
-    def proba_fromraw_decision(self, decision: FloatArray) -> FloatArray:
+    def proba_from_decision(self, decision: FloatArray) -> FloatArray:
         """Map decision values (n,) to probabilities (n, 2) with the fitted sigmoid."""
         p1 = 1.0 / (1.0 + np.exp(self.sigmoid_a_ * decision + self.sigmoid_b_))
         return np.column_stack([1.0 - p1, p1])

@@ -329,7 +329,7 @@ def _score_fold(
                 else:
                     model = models[pred]
                     dec = model.raw_decision(np.ascontiguousarray(x))
-                    proba_rows = model.proba_fromraw_decision(dec)[:, 1]
+                    proba_rows = model.proba_from_decision(dec)[:, 1]
                     label_pred = dec > 0
                 # per-object accuracy per t_prior: rows are (episode, shift, candidate) in C order
                 ok = (label_pred == labels).astype(float)

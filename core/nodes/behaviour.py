@@ -19,7 +19,12 @@ __all__ = ["BehaviourNode"]
 
 
 def _same(a: MotionGoal | None, b: MotionGoal) -> bool:
-    return a is not None and (a.kind, a.object, a.target_mm, a.reason) == (b.kind, b.object, b.target_mm, b.reason)
+    return a is not None and (a.kind, a.object, a.target_mm, a.reason) == (
+        b.kind,
+        b.object,
+        b.target_mm,
+        b.reason,
+    )
 
 
 class BehaviourNode(Node):

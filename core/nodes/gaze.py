@@ -57,7 +57,9 @@ class _Output:
         except ValueError as err:  # a source's bad sample is counted, never published, never fatal
             self.rejected += 1
             if self.rejected == 1 or self.rejected % 1000 == 0:
-                self._node.log.warning("gaze source produced an invalid sample (%d so far): %s", self.rejected, err)
+                self._node.log.warning(
+                    "gaze source produced an invalid sample (%d so far): %s", self.rejected, err
+                )
 
     def task_event(
         self,
@@ -70,7 +72,11 @@ class _Output:
         self._event.publish(t=t, action=action, object=object, piece=piece)
 
     def handle_pose(
-        self, *, t: float, position_m: tuple[float, float, float], orientation_xyzw: tuple[float, float, float, float]
+        self,
+        *,
+        t: float,
+        position_m: tuple[float, float, float],
+        orientation_xyzw: tuple[float, float, float, float],
     ) -> None:
         self._pose.publish(t=t, position_m=position_m, orientation_xyzw=orientation_xyzw)
 
@@ -102,7 +108,9 @@ class GazeNode(Node):
 
     def start(self) -> None:
         super().start()
-        self._source_thread = threading.Thread(target=self._run_source, name="gazeintent-gaze-source", daemon=True)
+        self._source_thread = threading.Thread(
+            target=self._run_source, name="gazeintent-gaze-source", daemon=True
+        )
         self._source_thread.start()
 
     def _run_source(self) -> None:

@@ -48,7 +48,12 @@ class PredictorNode(Node):
         except (ValueError, ArithmeticError) as err:
             self.plugin_errors += 1
             if self.plugin_errors == 1 or self.plugin_errors % 1000 == 0:
-                self.log.warning("predictor %s could not use a sample (%d so far): %s", self.plugin_name, self.plugin_errors, err)
+                self.log.warning(
+                    "predictor %s could not use a sample (%d so far): %s",
+                    self.plugin_name,
+                    self.plugin_errors,
+                    err,
+                )
             return
         if prediction is None:
             return

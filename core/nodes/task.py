@@ -50,7 +50,14 @@ class TaskNode(Node):
             recorded = self.task.apply(event.t, event.action, event.object, event.piece)
         except TaskRuleError as err:
             self.refused += 1
-            self.log.warning("refused task event %s %s/%s at t=%.3f: %s", event.action, event.object, event.piece, event.t, err)
+            self.log.warning(
+                "refused task event %s %s/%s at t=%.3f: %s",
+                event.action,
+                event.object,
+                event.piece,
+                event.t,
+                err,
+            )
             return
         if recorded:
             self.applied += 1
@@ -65,5 +72,7 @@ class TaskNode(Node):
             "refused": self.refused,
             "placed": self.task.placed,
             "done": self.task.done,
-            "task_time_s": None if self.done_t is None or self.first_t is None else self.done_t - self.first_t,
+            "task_time_s": None
+            if self.done_t is None or self.first_t is None
+            else self.done_t - self.first_t,
         }

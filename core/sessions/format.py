@@ -19,7 +19,7 @@ import tempfile
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -94,6 +94,7 @@ class Session:
     :param gaze_valid: shape (n,), bool.
     :param events: pick/place/reject events in time order.
     :param task: the task name, ``block-copy``.
+    :param extra: further keys of ``session.json`` (e.g. ``source`` of a simulated session), kept as read.
     :param path: the folder it was loaded from (None when built in memory).
     """
 
@@ -108,6 +109,7 @@ class Session:
     gaze_valid: npt.NDArray[np.bool_]
     events: tuple[SessionEvent, ...]
     task: str = "block-copy"
+    extra: dict[str, Any] = field(default_factory=dict)
     path: Path | None = field(default=None, compare=False)
 
     @property
@@ -149,17 +151,18 @@ def load_session(folder: Path) -> Session:
     events, lines = _load_events(folder / "events.csv")
     _check_events(folder / "events.csv", objects, events, lines)
     return Session(
-        participant=meta["participant"],
-        trial=meta["trial"],
-        task=meta["task"],
-        surface_mm=meta["surface_mm"],
-        gaze_rate_hz=meta["gaze_rate_hz"],
+        participant=meta["participant"],  # type: ignore[arg-type]
+        trial=meta["trial"],  # type: ignore[arg-type]
+        task=meta["task"],  # type: ignore[arg-type]
+        surface_mm=meta["surface_mm"],  # type: ignore[arg-type]
+        gaze_rate_hz=meta["gaze_rate_hz"],  # type: ignore[arg-type]
         objects=objects,
         gaze_t_s=gaze[0],
         gaze_x_mm=gaze[1],
         gaze_y_mm=gaze[2],
         gaze_valid=gaze[3],
         events=events,
+        extra=meta["extra"],  # type: ignore[arg-type]
         path=folder,
     )
 
@@ -195,6 +198,8 @@ def _load_meta(path: Path) -> dict[str, object]:
     if not isinstance(rate, int | float) or isinstance(rate, bool) or not rate > 0:
         raise SessionFormatError(path, "must be a positive number (Hz)", column="gaze_rate_hz")
     out["gaze_rate_hz"] = float(rate)
+    known = {"format", "participant", "trial", "task", "surface_mm", "gaze_rate_hz"}
+    out["extra"] = {k: v for k, v in raw.items() if k not in known}
     return out
 
 
@@ -367,6 +372,7 @@ def _write_files(session: Session, folder: Path) -> None:
         "task": session.task,
         "surface_mm": list(session.surface_mm),
         "gaze_rate_hz": session.gaze_rate_hz,
+        **session.extra,
     }
     (folder / "session.json").write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
     with (folder / "objects.csv").open("w", newline="", encoding="utf-8") as fh:

@@ -40,7 +40,9 @@ class GazeSynth:
         Start of the clock, s: dropouts are generated from here on.
     """
 
-    def __init__(self, params: SimParams, traits: Traits, rng: np.random.Generator, t0_s: float = 0.0) -> None:
+    def __init__(
+        self, params: SimParams, traits: Traits, rng: np.random.Generator, t0_s: float = 0.0
+    ) -> None:
         self.p = params
         self.rng = rng
         self.rate_hz = params.rate_hz

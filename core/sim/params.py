@@ -118,8 +118,8 @@ class SimParams(BaseModel):
     fixation_median_s: float = Field(
         default=0.30,
         gt=0,
-        description="median fixation duration (lab: 'durations of a few hundred ms', issue 2, as in block-copying "
-        "studies, Ballard et al. 1995; realistic: DESIGN §6, 0.29 s)",
+        description="median fixation duration (lab: 'durations of a few hundred ms', issue 2, as in "
+        "block-copying studies, Ballard et al. 1995; realistic: DESIGN §6, 0.29 s)",
     )
     fixation_sigma: float = Field(
         default=0.5, ge=0, description="log-SD of fixation durations (assumption, right skew)"
@@ -185,7 +185,8 @@ class SimParams(BaseModel):
         default=150.0,
         gt=0,
         description="competitors are chosen with weight exp(-distance/scale): nearer ones draw more glances "
-        "(paper: 'most commonly, a close by neighbour received more visual attention'); assumption for the scale",
+        "(paper: 'most commonly, a close by neighbour received more visual attention'); "
+        "assumption for the scale",
     )
     neighbour_radius_mm: float = Field(
         default=130.0, gt=0, description="objects this close count as neighbours"
@@ -199,8 +200,8 @@ class SimParams(BaseModel):
     # -- the tracker -----------------------------------------------------------------------
     noise_sd_mm: tuple[float, float] = Field(
         default=(3.0, 8.0),
-        description="per-sample tracker noise SD, drawn per participant in this range ('tracker noise of a few mm "
-        "to ~20 mm', issue 2)",
+        description="per-sample tracker noise SD, drawn per participant in this range "
+        "('tracker noise of a few mm to ~20 mm', issue 2)",
     )
     drift_sd_mm: float = Field(
         default=3.0, ge=0, description="slow drift of the gaze estimate, SD (assumption)"
@@ -229,8 +230,8 @@ class SimParams(BaseModel):
     loss_rate_hz: float = Field(
         default=0.03,
         ge=0,
-        description="rate of tracking losses while tracked (lab: assumption, rare; realistic: with loss_mean_s "
-        "gives valid ≈ 1/3, DESIGN §6: 'gaze valid only about a third of the time')",
+        description="rate of tracking losses while tracked (lab: assumption, rare; realistic: with "
+        "loss_mean_s gives valid ≈ 1/3, DESIGN §6: 'gaze valid only about a third of the time')",
     )
     loss_mean_s: float = Field(
         default=0.4, gt=0, description="mean duration of a tracking loss (see loss_rate_hz)"
@@ -270,8 +271,9 @@ class SimParams(BaseModel):
         default=0.3,
         ge=0,
         le=1,
-        description="chance the participant switches to the object the robot points at when it differs from the "
-        "plan (paper, rebel mode: 'some subjects struggled [...], others started following the robot's lead')",
+        description="chance the participant switches to the object the robot points at when it differs from "
+        "the plan (paper, rebel mode: 'some subjects struggled [...], others started following "
+        "the robot's lead')",
     )
     adapt_reaction_s: float = Field(
         default=0.4,

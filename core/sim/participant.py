@@ -87,6 +87,16 @@ class Episode:
                 current = obj
         return current
 
+    def hand_at(self, t_s: float) -> Point:
+        """Where the tip points at ``t_s`` (mm): a minimum-jerk reach from ``hand_from`` to ``hand_to``."""
+        span = self.t_action_s - self.t_reach_s
+        s = 1.0 if span <= 0 else min(max((t_s - self.t_reach_s) / span, 0.0), 1.0)
+        h = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+        return (
+            self.hand_from[0] + h * (self.hand_to[0] - self.hand_from[0]),
+            self.hand_from[1] + h * (self.hand_to[1] - self.hand_from[1]),
+        )
+
     @property
     def gaze_lead_s(self) -> float:
         """Time from the start of the final dwell on the acted object to the action, s."""
@@ -319,7 +329,10 @@ class Participant:
                 return t
 
     def _dwell(self, fixations: list[Fixation], obj: TaskObject, t_from: float, t_to: float) -> float:
-        """Saccade onto ``obj`` arriving at ``t_from`` (or as soon as possible) and rest there until ``t_to``."""
+        """Saccade onto ``obj`` arriving at ``t_from`` (or as soon as possible); rest there until ``t_to``.
+
+        Returns the time the final dwell starts, s.
+        """
         point = self._land(obj)
         saccade = self._saccade_s(self.gaze_mm, point)
         if fixations and fixations[-1].t_end_s < t_from - saccade:  # the eye stays until it must move
@@ -397,7 +410,8 @@ class Participant:
         fixations: list[Fixation] = []
         t = self._begin(fixations, t0, t_lock) if t0 > task.t0_s else t0
         intention: list[tuple[float, str]] = []
-        if force is None and self.rng.random() < self.p.mind_change_prob and t_lock - t > 1.0:
+        n_open = sum(1 for o in task.objects if o.role == "target" and o.state == "open")
+        if force is None and n_open > 1 and self.rng.random() < self.p.mind_change_prob and t_lock - t > 1.0:
             # a first plan that is given up part-way
             first_piece, first_target = piece, target
             piece, target = self._plan_cycle(task, exclude=first_target.id)
@@ -536,7 +550,7 @@ class Participant:
             return None
         lead = self.p.gaze_lead_median_s * self.traits.lead_factor
         duration = _lognormal(self.rng, self.p.adapt_reaction_s, 0.3) + lead + self.p.fixation_min_s
-        self.hand_mm = episode.hand_from
+        self.hand_mm = episode.hand_at(t_s)
         self.gaze_mm = self._gaze_at(episode, t_s)
         return self.plan(task, t_s, force=goal_object, duration_s=duration)
 

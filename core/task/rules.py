@@ -85,6 +85,18 @@ class BlockCopyTask:
         self._placed = 0
         self.history: list[RecordedEvent] = []
 
+    @classmethod
+    def from_state(cls, state: TaskState, gripper_s: float = paper.GRIPPER_S) -> BlockCopyTask:
+        """A task in the state a :class:`~gazeintent.messages.TaskState` describes (a mirror of the node's).
+
+        The gripper counts as moving until ``episode_start + gripper_s``.
+        """
+        task = cls(state.objects, t0_s=state.episode_start, gripper_s=gripper_s)
+        if state.held != task.held:
+            raise TaskRuleError(f"the state says {state.held!r} is held but its objects say {task.held!r}")
+        task._held_orientation = state.held_orientation if state.held is not None else 0
+        return task
+
     # -- reading the state -------------------------------------------------------------------
 
     @property

@@ -10,15 +10,14 @@ leave the robot stuck. No Intent for longer than ``stale_intent_s`` sends the ro
 from __future__ import annotations
 
 from abc import abstractmethod
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
-from pydantic import Field
-
 from gazeintent.messages import Intent, MotionGoal, TaskState
 from gazeintent.paper import MAX_DECISION_S
 from gazeintent.roles import Behaviour, PluginContext, PluginParams
 from gazeintent.task import candidates
+from pydantic import Field
 
 __all__ = ["DecisionParams", "ThresholdBehaviour"]
 
@@ -55,7 +54,7 @@ class ThresholdBehaviour(Behaviour):
     def choose(self, probabilities: dict[str, float]) -> str:
         """The object the robot goes for, given P(chosen) per candidate (non-empty)."""
 
-    def _goal(self, now: float, **fields: object) -> MotionGoal:
+    def _goal(self, now: float, **fields: Any) -> MotionGoal:
         return MotionGoal.make(source=self.context.node, t=now, mode=self.mode, **fields)
 
     def decide(self, now: float, intent: Intent | None, state: TaskState | None) -> MotionGoal:
@@ -86,4 +85,6 @@ class ThresholdBehaviour(Behaviour):
         else:
             return self._goal(now, kind="crouch", reason="threshold")
         chosen = current[self.choose(probabilities)]
-        return self._goal(now, kind="target", object=chosen.id, target_mm=(chosen.x_mm, chosen.y_mm), reason=reason)
+        return self._goal(
+            now, kind="target", object=chosen.id, target_mm=(chosen.x_mm, chosen.y_mm), reason=reason
+        )

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import pytest
-
 from gazeintent.bus.codec import DecodeError, decode, encode, encoding_for
 from gazeintent.messages import GazeSample, Intent
 

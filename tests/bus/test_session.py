@@ -8,7 +8,6 @@ from collections.abc import Iterator
 import pytest
 import zenoh
 from bus_fixtures import peer_pair, wait_for
-
 from gazeintent.bus.codec import encode, encoding_for
 from gazeintent.bus.session import Bus, BusError, Inbox, zenoh_config
 from gazeintent.bus.topics import GAZE, TASK_STATE
@@ -62,7 +61,9 @@ def test_garbage_and_wrong_schema_are_counted_not_fatal(peers: tuple[Bus, Bus]) 
     b.subscribe(GAZE, inbox, got.append)
     key = GAZE.full_key(a.namespace)
     raw = a.session.declare_publisher(key)
-    intent = Intent.make(t=0, phase="pick", predictor="x", probabilities={}, top=None, window_end=0, compute_us=0)
+    intent = Intent.make(
+        t=0, phase="pick", predictor="x", probabilities={}, top=None, window_end=0, compute_us=0
+    )
     pub = a.publisher(GAZE, "gaze")
 
     def send_bad() -> None:
@@ -113,5 +114,5 @@ def test_liveliness_tokens_show_which_nodes_are_up(peers: tuple[Bus, Bus]) -> No
 
 
 def test_unusable_endpoint_gives_a_clear_error() -> None:
-    with pytest.raises(BusError, match="bus.listen"):
+    with pytest.raises(BusError, match=r"bus\.listen"):
         Bus(BusConfig(listen=("tcp/256.1.1.1:1",)))

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import json
 
-from typer.testing import CliRunner
-
 from gazeintent.cli.main import app
+from typer.testing import CliRunner
 
 
 def test_json_listing_by_role() -> None:

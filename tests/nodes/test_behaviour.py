@@ -5,7 +5,6 @@ from __future__ import annotations
 import time
 
 from bus_fixtures import peer_pair, wait_for
-
 from gazeintent.bus.session import Inbox
 from gazeintent.bus.topics import GOAL, INTENT, TASK_STATE
 from gazeintent.messages import MotionGoal, TaskObject
@@ -28,13 +27,20 @@ def test_follow_then_stale_intent_sends_crouch() -> None:
             TaskObject(id="s01", role="stock", kind=0, x_mm=10, y_mm=20, state="available"),
             TaskObject(id="s02", role="stock", kind=1, x_mm=90, y_mm=20, state="available"),
         )
-        probe.publisher(TASK_STATE, "task").publish(t=0.0, objects=objects, held=None, phase="pick", episode_start=time.time())
+        probe.publisher(TASK_STATE, "task").publish(
+            t=0.0, objects=objects, held=None, phase="pick", episode_start=time.time()
+        )
         intents = probe.publisher(INTENT, "predictor")
 
         def send() -> None:
             intents.publish(
-                t=time.time(), phase="pick", predictor="x", probabilities={"s01": 0.2, "s02": 0.8}, top="s02",
-                window_end=0.0, compute_us=1.0,
+                t=time.time(),
+                phase="pick",
+                predictor="x",
+                probabilities={"s01": 0.2, "s02": 0.8},
+                top="s02",
+                window_end=0.0,
+                compute_us=1.0,
             )
 
         assert wait_for(lambda: (send(), inbox.drain(0.02), any(g.kind == "target" for g in goals))[-1])

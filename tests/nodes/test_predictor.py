@@ -10,7 +10,6 @@ import pytest
 import thirdparty_plugins
 import zenoh
 from bus_fixtures import peer_pair, wait_for
-
 from gazeintent.bus.codec import encode, encoding_for
 from gazeintent.bus.session import Bus, Inbox
 from gazeintent.bus.topics import GAZE, INTENT, TASK_STATE
@@ -38,7 +37,9 @@ def system() -> Iterator[tuple[Bus, Bus, PredictorNode, list[Intent]]]:
     state.publish(t=0.0, objects=OBJECTS, held=None, phase="pick", episode_start=0.0)
     gaze = probe.publisher(GAZE, "gaze")
     sample = {"t_host": 0.0, "x_mm": 10.0, "y_mm": 10.0, "valid": True}
-    assert wait_for(lambda: (gaze.publish(t_device=time.time(), **sample), inbox.drain(0.05), bool(intents))[-1])
+    assert wait_for(
+        lambda: (gaze.publish(t_device=time.time(), **sample), inbox.drain(0.05), bool(intents))[-1]
+    )
     probe._test_inbox = inbox  # type: ignore[attr-defined]
     yield node_bus, probe, node, intents
     node.request_stop()
@@ -48,19 +49,34 @@ def system() -> Iterator[tuple[Bus, Bus, PredictorNode, list[Intent]]]:
 
 
 def _raw(probe: Bus, payload: bytes, encoding: str | None = None) -> None:
-    probe.session.put(GAZE.full_key(probe.namespace), payload, encoding=zenoh.Encoding(encoding) if encoding else None)
+    probe.session.put(
+        GAZE.full_key(probe.namespace), payload, encoding=zenoh.Encoding(encoding) if encoding else None
+    )
 
 
 def _good(probe: Bus) -> GazeSample:
-    return GazeSample.make(source="probe", seq=10_000 + int(time.time() * 1000) % 1000, t_device=time.time(), t_host=0.0, x_mm=1.0, y_mm=1.0, valid=True)
+    return GazeSample.make(
+        source="probe",
+        seq=10_000 + int(time.time() * 1000) % 1000,
+        t_device=time.time(),
+        t_host=0.0,
+        x_mm=1.0,
+        y_mm=1.0,
+        valid=True,
+    )
 
 
 @pytest.mark.parametrize(
     ("payload", "encoding", "reason"),
     [
         (b"\x00\xff\x10 garbage bytes", None, "not_json"),
-        (b'{"header": {"schema": "gazeintent.GazeSample/1", "seq": 0, "source": "p", "stamp_ns": 0}, "t_device": 1, '
-         b'"t_host": 1, "x_mm": NaN, "y_mm": 3, "valid": true}', encoding_for(GazeSample), "invalid"),
+        (
+            b'{"header": {"schema": "gazeintent.GazeSample/1", "seq": 0, "source": "p", "stamp_ns": 0}, '
+            b'"t_device": 1, '
+            b'"t_host": 1, "x_mm": NaN, "y_mm": 3, "valid": true}',
+            encoding_for(GazeSample),
+            "invalid",
+        ),
         (b"{}", encoding_for(Intent), "wrong_schema"),
     ],
     ids=["garbage", "nan-gaze-marked-valid", "wrong-schema"],
@@ -75,7 +91,11 @@ def test_bad_gaze_is_counted_and_the_node_keeps_predicting(
     assert wait_for(lambda: node_bus.invalid.get("gaze", 0) == before + 1)
     assert node_bus.invalid_reasons["gaze"][reason] >= 1
     n = len(intents)
-    probe.session.put(GAZE.full_key(probe.namespace), encode(_good(probe)), encoding=zenoh.Encoding(encoding_for(GazeSample)))
+    probe.session.put(
+        GAZE.full_key(probe.namespace),
+        encode(_good(probe)),
+        encoding=zenoh.Encoding(encoding_for(GazeSample)),
+    )
     assert wait_for(lambda: (inbox.drain(0.02), len(intents) > n)[-1])
     assert node.running and node.errors == 0
 
@@ -84,8 +104,14 @@ def test_lost_gaze_with_nan_is_a_valid_sample(system: tuple[Bus, Bus, PredictorN
     node_bus, probe, node, intents = system
     inbox: Inbox = probe._test_inbox  # type: ignore[attr-defined]
     lost = json.dumps(
-        {"header": {"schema": "gazeintent.GazeSample/1", "seq": 99, "source": "p2", "stamp_ns": 0},
-         "t_device": 1.0, "t_host": 1.0, "x_mm": None, "y_mm": None, "valid": False}
+        {
+            "header": {"schema": "gazeintent.GazeSample/1", "seq": 99, "source": "p2", "stamp_ns": 0},
+            "t_device": 1.0,
+            "t_host": 1.0,
+            "x_mm": None,
+            "y_mm": None,
+            "valid": False,
+        }
     ).encode()
     n, samples = len(intents), node.samples
     _raw(probe, lost, encoding_for(GazeSample))

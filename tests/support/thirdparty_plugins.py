@@ -9,13 +9,11 @@ from __future__ import annotations
 import time
 from threading import Event
 
-
-from pydantic import Field
-
 from gazeintent import hookimpl
 from gazeintent.messages import GazeSample, TaskState
 from gazeintent.roles import GazeOutput, GazeSource, PluginParams, Prediction, Predictor
 from gazeintent.task import candidates
+from pydantic import Field
 
 DISTRIBUTION = "gazeintent-extras"
 calls: list[str] = []
@@ -28,7 +26,6 @@ class FixedGaze(GazeSource):
         x_mm: float = 100.0
         y_mm: float = 100.0
         rate_hz: float = Field(default=100.0, gt=0)
-
 
     def run(self, out: GazeOutput, stop: Event) -> None:
         assert isinstance(self.params, FixedGaze.Params)
@@ -53,7 +50,9 @@ class UniformPredictor(Predictor):
         if not self.ids or self.phase not in ("pick", "place"):
             return None
         p = 1.0 / len(self.ids)
-        return Prediction(phase=self.phase, probabilities=dict.fromkeys(self.ids, p), window_end=sample.t_device)  # type: ignore[arg-type]
+        return Prediction(
+            phase=self.phase, probabilities=dict.fromkeys(self.ids, p), window_end=sample.t_device
+        )  # type: ignore[arg-type]
 
 
 @hookimpl

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import pytest
-
 from gazeintent.messages import Intent, TaskObject, TaskState
 from gazeintent.plugins.behaviours import Follow, RandomChoice, Rebel
 from gazeintent.plugins.behaviours.decision import DecisionParams, ThresholdBehaviour
 from gazeintent.roles import PluginContext
 
 STOCK = tuple(
-    TaskObject(id=f"s0{i}", role="stock", kind=i % 2, x_mm=10.0 * i, y_mm=5.0, state="available") for i in range(1, 5)
+    TaskObject(id=f"s0{i}", role="stock", kind=i % 2, x_mm=10.0 * i, y_mm=5.0, state="available")
+    for i in range(1, 5)
 )
 TARGETS = (
     TaskObject(id="t01", role="target", kind=0, x_mm=500, y_mm=100, state="open"),
@@ -24,7 +24,9 @@ def state(phase: str = "pick", episode_start: float = 0.0) -> TaskState:
 
 def intent(probs: dict[str, float], phase: str = "pick") -> Intent:
     top = max(probs, key=lambda k: probs[k])
-    return Intent.make(t=0.0, phase=phase, predictor="test", probabilities=probs, top=top, window_end=0.0, compute_us=1.0)
+    return Intent.make(
+        t=0.0, phase=phase, predictor="test", probabilities=probs, top=top, window_end=0.0, compute_us=1.0
+    )
 
 
 def make(cls: type[ThresholdBehaviour], **params: float) -> ThresholdBehaviour:
@@ -39,7 +41,12 @@ def test_follow_goes_for_the_most_likely_and_rebel_for_the_least() -> None:
     r = make(Rebel).decide(0.2, intent(PROBS), state())
     assert (f.kind, f.object, f.reason, f.mode) == ("target", "s02", "threshold", "follow")
     assert f.target_mm == (20.0, 5.0)
-    assert (r.kind, r.object, r.reason, r.mode) == ("target", "s01", "threshold", "rebel")  # tie s01/s04: id order
+    assert (r.kind, r.object, r.reason, r.mode) == (
+        "target",
+        "s01",
+        "threshold",
+        "rebel",
+    )  # tie s01/s04: id order
 
 
 def test_below_threshold_crouches_until_the_decision_time_runs_out() -> None:
@@ -71,7 +78,9 @@ def test_intent_of_another_phase_or_without_candidates() -> None:
 
 def test_probabilities_of_objects_that_are_no_longer_candidates_are_ignored() -> None:
     used = (TaskObject(id="s02", role="stock", kind=1, x_mm=20.0, y_mm=5.0, state="used"),)
-    st = TaskState.make(t=0.0, objects=(STOCK[0], *used, *STOCK[2:], *TARGETS), held=None, phase="pick", episode_start=0.0)
+    st = TaskState.make(
+        t=0.0, objects=(STOCK[0], *used, *STOCK[2:], *TARGETS), held=None, phase="pick", episode_start=0.0
+    )
     goal = make(Follow).decide(0.1, intent(PROBS), st)
     assert goal.object != "s02"
 
@@ -93,6 +102,8 @@ def test_random_is_uniform_over_candidates_and_stable_within_an_episode(seed: in
 
 def test_place_phase_uses_matching_open_targets() -> None:
     held = TaskObject(id="s01", role="stock", kind=1, x_mm=10.0, y_mm=5.0, state="held")
-    st = TaskState.make(t=0.0, objects=(held, *STOCK[1:], *TARGETS), held="s01", phase="place", episode_start=0.0)
+    st = TaskState.make(
+        t=0.0, objects=(held, *STOCK[1:], *TARGETS), held="s01", phase="place", episode_start=0.0
+    )
     goal = make(Follow).decide(0.1, intent({"t02": 0.9}, phase="place"), st)
     assert (goal.object, goal.target_mm) == ("t02", (600.0, 100.0))

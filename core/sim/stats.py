@@ -1,0 +1,205 @@
+"""Measured statistics of simulated trials, to compare the simulator with its sources.
+
+Run ``python -m gazeintent.sim.stats --preset lab --participants 16 --trials 3 --json`` (the
+numbers in ``docs/simulator.md`` come from it). Every figure is measured on the generated trials:
+episode durations from the events, the valid fraction from the samples, the eye-hand lead both as
+generated (start of the final dwell) and as seen in the samples, fixation durations as generated,
+and how often the acted object drew the most attention (the paper's VAP, σ = 60 mm) over the last
+second and over the last 4 s, against the other candidates.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from gazeintent import paper
+from gazeintent.sim.params import SimParams
+from gazeintent.sim.trial import TrialRecord, TrialRun, run_trial
+from gazeintent.task.rules import BlockCopyTask
+from gazeintent.vap import attention
+
+__all__ = ["EpisodeMeasure", "measure_record", "study_stats"]
+
+
+@dataclass(frozen=True)
+class EpisodeMeasure:
+    """What one action looked like in the samples before it.
+
+    :param phase: ``pick`` or ``place`` (a reject is a place episode).
+    :param duration_s: time since the previous action (or the trial start), s.
+    :param n_candidates: candidates just before the action (the acted object among them).
+    :param top_last_1s: the acted object had the most attention over the last second.
+    :param top_window: the acted object had the most attention over the last 4 s window.
+    :param beats_nearest: its attention over the window exceeded that of its nearest competitor.
+    :param lead_s: how long the valid samples before the action stayed within σ of the object, s.
+    """
+
+    phase: str
+    duration_s: float
+    n_candidates: int
+    top_last_1s: bool
+    top_window: bool
+    beats_nearest: bool
+    lead_s: float
+
+
+def measure_record(record: TrialRecord, sigma_mm: float = paper.SIGMA_MM) -> list[EpisodeMeasure]:
+    """Measure every action of a record whose object was a candidate (wrong-kind rejects are skipped)."""
+    task = BlockCopyTask(record.objects, t0_s=0.0, gripper_s=0.0)
+    t, x, y, ok = record.gaze_t_s, record.gaze_x_mm, record.gaze_y_mm, record.gaze_valid
+    out: list[EpisodeMeasure] = []
+    t_prev = 0.0
+    for t_s, action, obj, piece in record.events:
+        phase = "pick" if action == "pick" else "place"
+        cands = task.pick_candidates() if phase == "pick" else task.place_candidates()
+        if phase == "place":  # the record has no rotations: turn the piece so the outcome is the recorded one
+            held, target = task.object(piece), task.object(obj)
+            if held.kind == target.kind:
+                want_match = action == "place"
+                while (task.held_orientation == target.orientation) != want_match:
+                    task.apply(t_s, "rotate")
+        ids = [c.id for c in cands]
+        if obj in ids and len(ids) >= 1:
+            cx = np.array([c.x_mm for c in cands])
+            cy = np.array([c.y_mm for c in cands])
+            window = (t >= t_s - paper.WINDOW_S) & (t < t_s)
+            last = (t >= t_s - 1.0) & (t < t_s)
+            att = attention(np.nan_to_num(x[window]), np.nan_to_num(y[window]), ok[window], cx, cy, sigma_mm)
+            att_last = attention(np.nan_to_num(x[last]), np.nan_to_num(y[last]), ok[last], cx, cy, sigma_mm)
+            k = ids.index(obj)
+            total, total_last = att.sum(axis=0), att_last.sum(axis=0)
+            others = [i for i in range(len(ids)) if i != k]
+            nearest = min(others, key=lambda i: math.hypot(cx[i] - cx[k], cy[i] - cy[k])) if others else None
+            out.append(
+                EpisodeMeasure(
+                    phase=phase,
+                    duration_s=t_s - t_prev,
+                    n_candidates=len(ids),
+                    top_last_1s=bool(total_last[k] > 0 and total_last[k] >= total_last.max()),
+                    top_window=bool(total[k] > 0 and total[k] >= total.max()),
+                    beats_nearest=bool(nearest is None or total[k] > total[nearest]),
+                    lead_s=_lead(t, x, y, ok, t_s, float(cx[k]), float(cy[k]), sigma_mm),
+                )
+            )
+        recorded = task.apply(t_s, "pick" if action == "pick" else "place", obj, piece)
+        if recorded[0].action != action:
+            raise ValueError(
+                f"record {record.participant}/{record.trial}: {action} of {obj!r} at {t_s} does not replay"
+            )
+        t_prev = t_s
+    return out
+
+
+def _lead(
+    t: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    ok: np.ndarray,
+    t_action: float,
+    ox: float,
+    oy: float,
+    r: float,
+) -> float:
+    """How long before ``t_action`` the valid gaze stayed within ``r`` mm of (ox, oy), s; NaN if not there."""
+    before = np.flatnonzero((t < t_action) & ok)
+    if before.size == 0:
+        return math.nan
+    near = np.hypot(x[before] - ox, y[before] - oy) <= r
+    if not near[-1]:
+        return math.nan
+    outside = np.flatnonzero(~near)
+    first = before[outside[-1] + 1] if outside.size else before[0]
+    return float(t_action - t[first])
+
+
+def _summary(values: Iterable[float]) -> dict[str, float]:
+    v = np.array([x for x in values if math.isfinite(x)])
+    if v.size == 0:
+        return {"n": 0}
+    return {
+        "n": int(v.size),
+        "mean": round(float(v.mean()), 3),
+        "sd": round(float(v.std(ddof=1)) if v.size > 1 else 0.0, 3),
+        "median": round(float(np.median(v)), 3),
+    }
+
+
+def study_stats(runs: Sequence[TrialRun]) -> dict[str, object]:
+    """Statistics over many trials (see the module docstring for what each figure is)."""
+    measures = [m for run in runs for m in measure_record(run.record)]
+    fixations = [f.t_end_s - f.t_start_s for run in runs for f in run.fixations[:-1]]
+    valid = np.concatenate([run.record.gaze_valid for run in runs])
+    out: dict[str, object] = {
+        "trials": len(runs),
+        "preset": runs[0].record.preset if runs else None,
+        "rate_hz": runs[0].record.gaze_rate_hz if runs else None,
+        "task_time_s": _summary(float(run.record.gaze_t_s[-1]) for run in runs),
+        "rejects_per_trial": round(
+            sum(e[1] == "reject" for r in runs for e in r.record.events) / max(1, len(runs)), 2
+        ),
+        "valid_fraction": round(float(valid.mean()), 3),
+        "fixation_s_generated": _summary(fixations),
+        "gaze_lead_s_generated": _summary(ep.gaze_lead_s for run in runs for ep in run.episodes),
+        "offset_mm": _summary(math.hypot(*run.offset_mm) for run in runs),
+    }
+    for phase in ("pick", "place"):
+        ms = [m for m in measures if m.phase == phase]
+        hard = [
+            m for m in ms if m.n_candidates >= (4 if phase == "pick" else paper.HARD_CASE_PLACE_CANDIDATES[0])
+        ]
+        out[phase] = {
+            "episodes": len(ms),
+            "duration_s": _summary(m.duration_s for m in ms),
+            "candidates": _summary(float(m.n_candidates) for m in ms),
+            "acted_top_last_1s": round(float(np.mean([m.top_last_1s for m in ms])), 3) if ms else None,
+            "acted_top_window_4s": round(float(np.mean([m.top_window for m in ms])), 3) if ms else None,
+            "acted_top_window_4s_hard": round(float(np.mean([m.top_window for m in hard])), 3)
+            if hard
+            else None,
+            "acted_beats_nearest_4s": round(float(np.mean([m.beats_nearest for m in ms])), 3) if ms else None,
+            "gaze_lead_s_measured": _summary(m.lead_s for m in ms),
+        }
+    return out
+
+
+def simulate_study(params: SimParams, participants: int, trials: int, seed: int) -> list[TrialRun]:
+    """Participants 1..P × trials 1..T of one seeded study."""
+    return [
+        run_trial(params, participant=p, trial=k, seed=seed)
+        for p in range(1, participants + 1)
+        for k in range(1, trials + 1)
+    ]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m gazeintent.sim.stats``: print the statistics of a simulated study."""
+    parser = argparse.ArgumentParser(
+        prog="python -m gazeintent.sim.stats", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument("--preset", choices=["lab", "realistic"], default="lab")
+    parser.add_argument("--participants", type=int, default=paper.N_PARTICIPANTS)
+    parser.add_argument("--trials", type=int, default=paper.TRIALS_PER_PARTICIPANT)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--rate-hz", type=float, default=paper.RATE_HZ)
+    parser.add_argument("--json", action="store_true", help="one JSON object instead of indented text")
+    args = parser.parse_args(argv)
+    if args.participants < 1 or args.trials < 1 or args.seed < 0:
+        parser.error("--participants and --trials must be >= 1 and --seed >= 0")
+    params = SimParams(preset=args.preset, rate_hz=args.rate_hz)
+    stats = study_stats(simulate_study(params, args.participants, args.trials, args.seed))
+    stats["command"] = " ".join(
+        ["python -m gazeintent.sim.stats", *(argv if argv is not None else sys.argv[1:])]
+    )
+    print(json.dumps(stats) if args.json else json.dumps(stats, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,32 @@
+"""Helpers shared by the actuator tests: a settable clock and the shipped robot's joints."""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from gazeintent.robot import load_description
+from gazeintent.roles import JointSpec
+
+__all__ = ["FakeClock", "robot_joints"]
+
+
+class FakeClock:
+    """A clock the test moves by hand: call it for the time (s), ``advance`` it."""
+
+    def __init__(self, start_s: float = 100.0) -> None:
+        self.now_s = start_s
+
+    def __call__(self) -> float:
+        return self.now_s
+
+    def advance(self, dt_s: float) -> float:
+        """Move the clock on by ``dt_s`` seconds; returns the new time."""
+        self.now_s += dt_s
+        return self.now_s
+
+
+def robot_joints() -> tuple[tuple[JointSpec, ...], npt.NDArray[np.float64]]:
+    """The shipped robot's joints and crouch pose."""
+    robot = load_description()
+    return robot.joints, robot.crouch
