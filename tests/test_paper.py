@@ -25,7 +25,14 @@ def _numbers(value: object) -> list[float]:
 
 
 def test_each_sentence_states_its_numbers() -> None:
-    derived = {"SURFACE_MM", "PER_KIND", "TRIALS_PER_PARTICIPANT", "WINDOW_STEP_S", "VALIDATION_PARTICIPANTS", "HARD_CASE_PICK_CANDIDATES"}
+    derived = {
+        "SURFACE_MM",
+        "PER_KIND",
+        "TRIALS_PER_PARTICIPANT",
+        "WINDOW_STEP_S",
+        "VALIDATION_PARTICIPANTS",
+        "HARD_CASE_PICK_CANDIDATES",
+    }
     for name, value in _constants().items():
         if name in derived:
             continue
@@ -33,7 +40,9 @@ def test_each_sentence_states_its_numbers() -> None:
         stated = {float(x) for x in re.findall(r"\d+(?:\.\d+)?", sentence)}
         for number in _numbers(value):
             as_percent = round(number * 100, 2)
-            assert number in stated or as_percent in stated, f"{name}={number} is not in its sentence: {sentence}"
+            assert number in stated or as_percent in stated, (
+                f"{name}={number} is not in its sentence: {sentence}"
+            )
 
 
 def test_counts_are_consistent() -> None:

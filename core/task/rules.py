@@ -95,6 +95,7 @@ class BlockCopyTask:
         if state.held != task.held:
             raise TaskRuleError(f"the state says {state.held!r} is held but its objects say {task.held!r}")
         task._held_orientation = state.held_orientation if state.held is not None else 0
+        task._busy_until_s = state.episode_start + gripper_s
         return task
 
     # -- reading the state -------------------------------------------------------------------
