@@ -14,8 +14,9 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any, Literal
 
-from gazeintent.frames import SurfacePose
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from gazeintent.frames import SurfacePose
 
 __all__ = [
     "NODE_KINDS",

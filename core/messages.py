@@ -77,9 +77,7 @@ class Message(BaseModel):
     header: Header
 
     @classmethod
-    def make(
-        cls, *, seq: int = 0, source: str = "local", stamp_ns: int | None = None, **fields: Any
-    ) -> Self:
+    def make(cls, *, seq: int = 0, source: str = "local", stamp_ns: int | None = None, **fields: Any) -> Self:
         """Build a message with a header filled in for this class (``stamp_ns`` defaults to now)."""
         header = Header(
             schema_=cls.SCHEMA,

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
 
 import pluggy
+from pydantic import ValidationError
+
 from gazeintent import hookspecs
 from gazeintent.roles import (
     ROLES,
@@ -33,7 +35,6 @@ from gazeintent.roles import (
     Predictor,
     Role,
 )
-from pydantic import ValidationError
 
 __all__ = ["BUILTIN_MODULES", "PluginError", "PluginHost", "PluginInfo"]
 
@@ -229,6 +230,4 @@ class PluginHost:
 
     def listing(self) -> dict[str, dict[str, str]]:
         """Plugin name → distribution, by role (the ``gazeintent plugins --json`` shape)."""
-        return {
-            role: {n: i.distribution for n, i in self.available(role).items()} for role in ROLES
-        }
+        return {role: {n: i.distribution for n, i in self.available(role).items()} for role in ROLES}

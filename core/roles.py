@@ -19,9 +19,10 @@ from typing import ClassVar, Literal, Protocol
 
 import numpy as np
 import numpy.typing as npt
+from pydantic import BaseModel, ConfigDict
+
 from gazeintent.frames import SurfacePose
 from gazeintent.messages import GazeSample, HandlePose, Intent, MotionGoal, TaskState
-from pydantic import BaseModel, ConfigDict
 
 __all__ = [
     "ROLES",

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+
 from gazeintent.config import NODE_KINDS, ConfigError, apply_override, load_config
 
 

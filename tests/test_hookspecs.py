@@ -6,6 +6,7 @@ import inspect
 from pathlib import Path
 
 import pytest
+
 from gazeintent import hookspecs
 
 HOOKS = sorted(name for name in dir(hookspecs) if name.startswith("gazeintent_"))

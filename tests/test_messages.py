@@ -6,6 +6,8 @@ import json
 import math
 
 import pytest
+from pydantic import ValidationError
+
 from gazeintent.messages import (
     MESSAGE_TYPES,
     GazeSample,
@@ -19,7 +21,6 @@ from gazeintent.messages import (
     TaskObject,
     TaskState,
 )
-from pydantic import ValidationError
 
 EXAMPLES: dict[type[Message], dict[str, object]] = {
     GazeSample: {

@@ -7,6 +7,7 @@ import types
 import pytest
 import thirdparty_plugins
 from fake_distributions import FakeDist, FakeEntryPoint, install_fake
+
 from gazeintent import hookimpl
 from gazeintent.plugin_host import PluginError, PluginHost
 from gazeintent.roles import ROLES, PluginContext

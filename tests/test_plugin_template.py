@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from fake_distributions import FakeDist, FakeEntryPoint, install_fake
 
-import gazeintent.messages  # noqa: F401  (imported before distributions are faked: pydantic reads them once)
+import gazeintent.messages
 import gazeintent.plugin_host  # noqa: F401
 
 TEMPLATE = Path(__file__).parent.parent / "docs" / "plugin-template"

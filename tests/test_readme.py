@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 from fake_distributions import FakeDist, FakeEntryPoint, install_fake
+
 from gazeintent.plugin_host import PluginHost
 from gazeintent.roles import PluginContext
 

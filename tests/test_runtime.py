@@ -8,6 +8,7 @@ import time
 import pytest
 import thirdparty_plugins
 from fake_distributions import FakeDist, FakeEntryPoint, install_fake
+
 from gazeintent.config import load_config
 from gazeintent.plugin_host import PluginError, PluginHost
 from gazeintent.runtime import Runtime

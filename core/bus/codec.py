@@ -5,8 +5,9 @@ from __future__ import annotations
 import json
 from typing import TypeVar
 
-from gazeintent.messages import Message
 from pydantic import ValidationError
+
+from gazeintent.messages import Message
 
 __all__ = ["JSON", "DecodeError", "decode", "encode", "encoding_for"]
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
 
 import zenoh
+
 from gazeintent.bus.codec import DecodeError, decode, encode, encoding_for
 from gazeintent.bus.topics import Topic
 from gazeintent.config import BusConfig

@@ -7,9 +7,10 @@ from pathlib import Path
 from typing import Annotated, NoReturn
 
 import typer
-from gazeintent.config import Config, ConfigError, load_config
 from rich.console import Console
 from rich.logging import RichHandler
+
+from gazeintent.config import Config, ConfigError, load_config
 
 __all__ = ["ConfigOpt", "SetOpt", "fail", "load", "setup_logging", "stderr"]
 

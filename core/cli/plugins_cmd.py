@@ -6,10 +6,11 @@ import json
 from typing import Annotated
 
 import typer
-from gazeintent.plugin_host import PluginError, PluginHost
-from gazeintent.roles import ROLES
 from rich.console import Console
 from rich.table import Table
+
+from gazeintent.plugin_host import PluginError, PluginHost
+from gazeintent.roles import ROLES
 
 __all__ = ["plugins", "register"]
 

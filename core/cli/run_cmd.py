@@ -9,14 +9,15 @@ from types import FrameType
 from typing import Annotated, Any
 
 import typer
-from gazeintent.bus.session import BusError
-from gazeintent.cli.common import ConfigOpt, SetOpt, fail, load, setup_logging, stderr
-from gazeintent.plugin_host import PluginError
-from gazeintent.runtime import Runtime, Status
 from rich.console import Console
 from rich.live import Live
 from rich.table import Table
 from rich.text import Text
+
+from gazeintent.bus.session import BusError
+from gazeintent.cli.common import ConfigOpt, SetOpt, fail, load, setup_logging, stderr
+from gazeintent.plugin_host import PluginError
+from gazeintent.runtime import Runtime, Status
 
 __all__ = ["register", "run"]
 

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+
 from gazeintent.bus.codec import encoding_for
 from gazeintent.messages import MESSAGE_TYPES
 

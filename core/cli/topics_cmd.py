@@ -13,6 +13,7 @@ from typing import Annotated, Any
 
 import numpy as np
 import typer
+
 from gazeintent.bus.session import Bus, BusError, Inbox
 from gazeintent.bus.topics import TOPICS, topic_for_key
 from gazeintent.cli.common import ConfigOpt, SetOpt, fail, load, setup_logging

@@ -13,6 +13,7 @@ import time
 from typing import Any
 
 import numpy as np
+
 from gazeintent.bus.session import Bus
 from gazeintent.bus.topics import GOAL, HANDLE_POSE, JOINTS_COMMAND, JOINTS_STATE
 from gazeintent.messages import HandlePose, MotionGoal

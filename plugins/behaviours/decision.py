@@ -13,11 +13,12 @@ from abc import abstractmethod
 from typing import Any, ClassVar
 
 import numpy as np
+from pydantic import Field
+
 from gazeintent.messages import Intent, MotionGoal, TaskState
 from gazeintent.paper import MAX_DECISION_S
 from gazeintent.roles import Behaviour, PluginContext, PluginParams
 from gazeintent.task import candidates
-from pydantic import Field
 
 __all__ = ["DecisionParams", "ThresholdBehaviour"]
 

@@ -15,9 +15,10 @@ import math
 from threading import Event
 from typing import Literal
 
+from pydantic import Field, model_validator
+
 from gazeintent.plugins.gaze.surface_mapping import Units, to_surface_mm
 from gazeintent.roles import GazeOutput, GazeSource, PluginContext, PluginParams
-from pydantic import Field, model_validator
 
 __all__ = ["LslGaze", "LslParams"]
 

@@ -17,9 +17,10 @@ from typing import Any
 
 import msgpack
 import zmq
+from pydantic import Field
+
 from gazeintent.plugins.gaze.surface_mapping import to_surface_mm
 from gazeintent.roles import GazeOutput, GazeSource, PluginContext, PluginParams
-from pydantic import Field
 
 __all__ = ["PupilGaze", "PupilParams"]
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+
 from gazeintent.bus.codec import DecodeError, decode, encode, encoding_for
 from gazeintent.messages import GazeSample, Intent
 

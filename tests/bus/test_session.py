@@ -8,6 +8,7 @@ from collections.abc import Iterator
 import pytest
 import zenoh
 from bus_fixtures import peer_pair, wait_for
+
 from gazeintent.bus.codec import encode, encoding_for
 from gazeintent.bus.session import Bus, BusError, Inbox, zenoh_config
 from gazeintent.bus.topics import GAZE, TASK_STATE

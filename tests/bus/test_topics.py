@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+
 from gazeintent.bus.topics import GAZE, GOAL, JOINTS_COMMAND, TASK_EVENT, TASK_STATE, TOPICS, topic_for_key
 from gazeintent.messages import MESSAGE_TYPES
 

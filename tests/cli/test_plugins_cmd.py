@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import json
 
-from gazeintent.cli.main import app
 from typer.testing import CliRunner
+
+from gazeintent.cli.main import app
 
 
 def test_json_listing_by_role() -> None:

@@ -5,9 +5,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from typer.testing import CliRunner
+
 from gazeintent.cli.main import app
 from gazeintent.messages import MESSAGE_TYPES, GazeSample
-from typer.testing import CliRunner
 
 
 def test_one_schema_per_message(tmp_path: Path) -> None:

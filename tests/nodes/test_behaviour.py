@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 from bus_fixtures import peer_pair, wait_for
+
 from gazeintent.bus.session import Inbox
 from gazeintent.bus.topics import GOAL, INTENT, TASK_STATE
 from gazeintent.messages import MotionGoal, TaskObject

@@ -10,6 +10,7 @@ import pytest
 import thirdparty_plugins
 import zenoh
 from bus_fixtures import peer_pair, wait_for
+
 from gazeintent.bus.codec import encode, encoding_for
 from gazeintent.bus.session import Bus, Inbox
 from gazeintent.bus.topics import GAZE, INTENT, TASK_STATE

@@ -7,6 +7,7 @@ from collections.abc import Iterator
 
 import pytest
 from bus_fixtures import peer_pair, wait_for
+
 from gazeintent.bus.session import Bus, Inbox
 from gazeintent.bus.topics import TASK_EVENT, TASK_STATE
 from gazeintent.messages import TaskState

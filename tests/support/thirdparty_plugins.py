@@ -9,11 +9,12 @@ from __future__ import annotations
 import time
 from threading import Event
 
+from pydantic import Field
+
 from gazeintent import hookimpl
 from gazeintent.messages import GazeSample, TaskState
 from gazeintent.roles import GazeOutput, GazeSource, PluginParams, Prediction, Predictor
 from gazeintent.task import candidates
-from pydantic import Field
 
 DISTRIBUTION = "gazeintent-extras"
 calls: list[str] = []

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+
 from gazeintent.messages import Intent, TaskObject, TaskState
 from gazeintent.plugins.behaviours import Follow, RandomChoice, Rebel
 from gazeintent.plugins.behaviours.decision import DecisionParams, ThresholdBehaviour

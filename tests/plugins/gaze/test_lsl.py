@@ -9,10 +9,11 @@ import pylsl
 import pytest
 from bus_fixtures import wait_for
 from gaze_recorder import run_source
+from pydantic import ValidationError
+
 from gazeintent.frames import SurfacePose
 from gazeintent.plugins.gaze.lsl import LslGaze, LslParams
 from gazeintent.roles import PluginContext
-from pydantic import ValidationError
 
 
 def _outlet(name: str) -> pylsl.StreamOutlet:

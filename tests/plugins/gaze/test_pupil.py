@@ -6,10 +6,11 @@ import math
 
 from bus_fixtures import wait_for
 from gaze_recorder import run_source
+from pupil_capture import FakePupilCapture
+
 from gazeintent.frames import SurfacePose
 from gazeintent.plugins.gaze.pupil import PupilGaze, PupilParams
 from gazeintent.roles import PluginContext
-from pupil_capture import FakePupilCapture
 
 
 def test_surface_gaze_becomes_surface_mm_and_silence_reconnects() -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
+
 from gazeintent.plugins.gaze.surface_mapping import to_surface_mm
 
 SIZE = (800.0, 400.0)

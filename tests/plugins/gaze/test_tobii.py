@@ -8,6 +8,7 @@ import threading
 
 import pytest
 from gaze_recorder import RecordingOutput
+
 from gazeintent.frames import SurfacePose
 from gazeintent.plugins.gaze.tobii import INSTALL_HINT, TobiiGaze, TobiiParams, gaze_from_tobii
 from gazeintent.roles import PluginContext
