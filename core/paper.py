@@ -14,10 +14,15 @@ from typing import Final
 
 __all__ = [
     "EPISODES",
+    "EPISODE_T_STATISTIC",
     "EYE_HAND_LEAD_S",
     "GRIPPER_S",
     "HARD_CASE_PICK_CANDIDATES",
+    "HARD_CASE_PICK_CHANCE",
     "HARD_CASE_PLACE_CANDIDATES",
+    "HARD_CASE_PLACE_CHANCE",
+    "HUANG_ACCURACY",
+    "HUANG_LEAD_S",
     "KINDS",
     "MAX_DECISION_S",
     "N_PARTICIPANTS",
@@ -65,6 +70,10 @@ EPISODES: Final = 912
 HARD_CASE_PICK_CANDIDATES: Final = 4
 #: In the hard cases the held piece matches 4 to 6 open pattern locations.
 HARD_CASE_PLACE_CANDIDATES: Final = (4, 6)
+#: Chance of a random guess in the hard pick case.
+HARD_CASE_PICK_CHANCE: Final = 0.25
+#: Chance of a random guess in the hard place cases (1/6 rounded to 17 %, 1/4).
+HARD_CASE_PLACE_CHANCE: Final = (0.17, 0.25)
 
 # -- the intention model (section "User Intention Model") -------------------------------------
 
@@ -89,11 +98,16 @@ PICK_EPISODE_MEAN_S: Final = 3.61
 PICK_EPISODE_SD_S: Final = 1.36
 PLACE_EPISODE_MEAN_S: Final = 4.65
 PLACE_EPISODE_SD_S: Final = 1.34
+#: Two-sample t statistic of pick vs place durations.
+EPISODE_T_STATISTIC: Final = -16.12
 
 # -- related work and the validation study ----------------------------------------------------
 
 #: Eye leads hand (Land et al., cited in "Related Work"), s.
 EYE_HAND_LEAD_S: Final = 0.6
+#: Huang et al.'s gaze SVM (F1 only, the baseline): accuracy and how early, s.
+HUANG_ACCURACY: Final = 0.76
+HUANG_LEAD_S: Final = 1.8
 MAX_DECISION_S: Final = 1.3
 VALIDATION_PARTICIPANTS: Final = 18
 
@@ -121,6 +135,16 @@ SOURCES: Final[dict[str, str]] = {
     "when all 4 stock parts (random chance = 25%) would be a reasonable choice to pick [...]",
     "HARD_CASE_PLACE_CANDIDATES": "[...] or when the piece to be placed matches 4 to 6 different pattern "
     "pieces (random chance = 17-25%).",
+    "HARD_CASE_PICK_CHANCE": "[...] when all 4 stock parts (random chance = 25%) would be a reasonable "
+    "choice to pick [...]",
+    "HARD_CASE_PLACE_CHANCE": "[...] when the piece to be placed matches 4 to 6 different pattern pieces "
+    "(random chance = 17-25%).",
+    "EPISODE_T_STATISTIC": "[...] is significantly smaller than the placing time (mean = 4.65 s, "
+    "SD = 1.34 s), with p < 0.001, t = -16.12.",
+    "HUANG_ACCURACY": "Using a support vector machine (SVM), an accuracy of approximately 76% was achieved "
+    "with an average prediction time of 1.8 s prior to the verbal request.",
+    "HUANG_LEAD_S": "Using a support vector machine (SVM), an accuracy of approximately 76% was achieved "
+    "with an average prediction time of 1.8 s prior to the verbal request.",
     "SIGMA_MM": "Where σ defines the gaze distance resulting in a significant drop of P_gazed and it was set "
     "to 60 mm based on the pieces' size and tracking tolerance.",
     "WINDOW_S": "The intention model uses the VAP of the last 4 s before the point in time of the "

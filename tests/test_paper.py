@@ -37,7 +37,7 @@ def test_each_sentence_states_its_numbers() -> None:
         if name in derived:
             continue
         sentence = paper.SOURCES[name]
-        stated = {float(x) for x in re.findall(r"\d+(?:\.\d+)?", sentence)}
+        stated = {float(x) for x in re.findall(r"(?:(?<!\d)-)?\d+(?:\.\d+)?", sentence)}
         for number in _numbers(value):
             as_percent = round(number * 100, 2)
             assert number in stated or as_percent in stated, (

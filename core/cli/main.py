@@ -19,6 +19,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "gazeintent.cli.plugins_cmd",
     "gazeintent.cli.schema_cmd",
     "gazeintent.cli.topics_cmd",
+    "gazeintent.cli.sim_cmd",
     # predictors (sessions, training, evaluation, benchmarks)
     # actuators (benchmarks)
 )

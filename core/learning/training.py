@@ -97,24 +97,30 @@ def select_hyperparameters(
         return grid.C[0], grid.gamma_factor[0] * scale, None, {}
     folds = list(GroupKFold(n_splits=n_splits).split(X, y, split_groups))
     d2 = sq_distances(X, X)
+    per_point: dict[tuple[float, float], list[float]] = {(c, f): [] for f in grid.gamma_factor for c in grid.C}
+    for factor in grid.gamma_factor:
+        # the exponential in single precision: this only ranks grid points (the final fit is double)
+        kernel = np.exp((-factor * scale) * d2.astype(np.float32)).astype(np.float64)
+        for train, test in folds:
+            if np.unique(y[train]).shape[0] < 2:
+                continue
+            k_tr = kernel[np.ix_(train, train)]
+            k_te = kernel[np.ix_(test, train)]
+            for c in grid.C:
+                svc = SVC(kernel="precomputed", C=c, class_weight="balanced")
+                svc.fit(k_tr, y[train])
+                dec = svc.decision_function(k_te)
+                per_point[(c, factor)].append(episode_top1(dec, y[test], episode[test]))
+        del kernel
     scores: dict[str, float] = {}
     best: tuple[float, float, float] | None = None
-    for factor in grid.gamma_factor:
-        gamma = factor * scale
-        kernel = np.exp(-gamma * d2)
+    for factor in grid.gamma_factor:  # order: smaller gamma, then smaller C win ties
         for c in grid.C:
-            fold_scores = []
-            for train, test in folds:
-                if np.unique(y[train]).shape[0] < 2:
-                    continue
-                svc = SVC(kernel="precomputed", C=c, class_weight="balanced")
-                svc.fit(kernel[np.ix_(train, train)], y[train])
-                dec = svc.decision_function(kernel[np.ix_(test, train)])
-                fold_scores.append(episode_top1(dec, y[test], episode[test]))
-            score = float(np.mean(fold_scores)) if fold_scores else 0.0
+            values = per_point[(c, factor)]
+            score = float(np.mean(values)) if values else 0.0
             scores[f"C={c:g},gamma×{factor:g}"] = score
             if best is None or score > best[0]:
-                best = (score, c, gamma)
+                best = (score, c, factor * scale)
     assert best is not None
     return best[1], best[2], best[0], scores
 

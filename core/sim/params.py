@@ -128,7 +128,7 @@ class SimParams(BaseModel):
         default=0.08, gt=0, description="shortest fixation (eye-movement literature ~80 ms)"
     )
     fixation_between_sd: float = Field(
-        default=0.1, ge=0, description="log-SD of a participant's fixation factor"
+        default=0.1, ge=0, description="log-SD of a participant's fixation factor (assumption)"
     )
     intended_fixation_factor: float = Field(
         default=1.3,
@@ -156,6 +156,11 @@ class SimParams(BaseModel):
     )
 
     # -- where the eye goes: (early, late) weights per class of object --------------------
+    # The sizes are assumptions. The lab's give the paper's qualitative picture (A1: the chosen object
+    # draws most attention before the action; A2: the gaze alternates between piece and location);
+    # the realistic ones give competitors and neighbours as many glances, so that the chosen object
+    # beats its nearest competitor in only about two thirds of the episodes (DESIGN §6: "the chosen
+    # object often draws no more attention over the window than its nearest competitor").
     pick_intended: Weights = Field(default=(0.10, 0.45), description="pick: the piece to pick (A1)")
     pick_partner: Weights = Field(
         default=(0.20, 0.30),
@@ -189,7 +194,9 @@ class SimParams(BaseModel):
         "assumption for the scale",
     )
     neighbour_radius_mm: float = Field(
-        default=130.0, gt=0, description="objects this close count as neighbours"
+        default=130.0,
+        gt=0,
+        description="objects this close count as neighbours (assumption: about 1.5 piece pitches)",
     )
     attention_between_sd: float = Field(
         default=0.3,
@@ -273,7 +280,7 @@ class SimParams(BaseModel):
         le=1,
         description="chance the participant switches to the object the robot points at when it differs from "
         "the plan (paper, rebel mode: 'some subjects struggled [...], others started following "
-        "the robot's lead')",
+        "the robot's lead'; it gives no rate: 0.3 is an assumption)",
     )
     adapt_reaction_s: float = Field(
         default=0.4,
@@ -284,7 +291,7 @@ class SimParams(BaseModel):
         default=0.9, gt=0, description="median time the hand takes to move to the next object (assumption)"
     )
     handle_rate_hz: float = Field(
-        default=50.0, gt=0, le=1000, description="rate of simulated HandlePose messages"
+        default=50.0, gt=0, le=1000, description="rate of simulated HandlePose messages (issue 2: ~50 Hz)"
     )
 
     @model_validator(mode="before")

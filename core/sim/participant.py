@@ -33,6 +33,10 @@ __all__ = ["Episode", "Fixation", "Participant"]
 
 Point = tuple[float, float]
 
+#: Stock pieces of the wanted kind are chosen with weight exp(-distance / scale / temperature) from the
+#: tip: nearer ones are preferred (assumption; people reach for the closest suitable piece).
+PIECE_DISTANCE_SCALE_MM = 200.0
+
 
 @dataclass(frozen=True)
 class Fixation:
@@ -164,7 +168,6 @@ class Participant:
             open_targets = same or open_targets
         if not open_targets:
             raise RuntimeError("choose_location called with no open location left")
-        n = len(open_targets)
         ids = sorted(o.id for o in task.objects if o.role == "target")
         rank = np.array([ids.index(o.id) for o in open_targets], dtype=float)
         reading = 1.0 - (rank - rank.min()) / max(1.0, len(ids) - 1)
@@ -172,7 +175,8 @@ class Participant:
         nearest = 1.0 - dist / max(1.0, float(dist.max()))
         same_kind = np.array([1.0 if o.kind == self.last_kind else 0.0 for o in open_targets])
         w = self.traits.strategy
-        scores = w[0] * reading + w[1] * nearest + w[2] * same_kind + w[3] * np.zeros(n)
+        # the "random" share (w[3]) scores every location alike: it dilutes the other three
+        scores = w[0] * reading + w[1] * nearest + w[2] * same_kind
         return open_targets[self._softmax_choice(scores)]
 
     def choose_piece(self, task: BlockCopyTask, kind: int) -> TaskObject:
@@ -181,7 +185,7 @@ class Participant:
         if not pieces:
             raise RuntimeError(f"no stock piece of kind {kind} is available")
         dist = np.array([_dist(self.hand_mm, o) for o in pieces])
-        return pieces[self._softmax_choice(-dist / 200.0)]
+        return pieces[self._softmax_choice(-dist / PIECE_DISTANCE_SCALE_MM)]
 
     def _plan_cycle(self, task: BlockCopyTask, exclude: str | None = None) -> tuple[TaskObject, TaskObject]:
         target = self.choose_location(task, exclude=exclude)

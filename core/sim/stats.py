@@ -3,7 +3,8 @@
 Run ``python -m gazeintent.sim.stats --preset lab --participants 16 --trials 3 --json`` (the
 numbers in ``docs/simulator.md`` come from it). Every figure is measured on the generated trials:
 episode durations from the events, the valid fraction from the samples, the eye-hand lead both as
-generated (start of the final dwell) and as seen in the samples, fixation durations as generated,
+generated (start of the final dwell) and as seen in the samples, fixation durations as generated
+and as found by a dispersion-threshold detector in the samples,
 and how often the acted object drew the most attention (the paper's VAP, σ = 60 mm) over the last
 second and over the last 4 s, against the other candidates.
 """
@@ -25,7 +26,7 @@ from gazeintent.sim.trial import TrialRecord, TrialRun, run_trial
 from gazeintent.task.rules import BlockCopyTask
 from gazeintent.vap import attention
 
-__all__ = ["EpisodeMeasure", "measure_record", "study_stats"]
+__all__ = ["EpisodeMeasure", "detect_fixations", "measure_record", "simulate_study", "study_stats"]
 
 
 @dataclass(frozen=True)
@@ -119,6 +120,57 @@ def _lead(
     return float(t_action - t[first])
 
 
+#: I-DT fixation detector (Salvucci & Goldberg 2000): a fixation is at least this long, s ...
+IDT_MIN_S = 0.1
+#: ... with (max x − min x) + (max y − min y) of its samples at most this, mm (about 2° at 600 mm plus
+#: the lab tracker's noise; our choice, not a source's).
+IDT_DISPERSION_MM = 40.0
+
+
+def detect_fixations(
+    t_s: np.ndarray,
+    x_mm: np.ndarray,
+    y_mm: np.ndarray,
+    valid: np.ndarray,
+    *,
+    min_s: float = IDT_MIN_S,
+    dispersion_mm: float = IDT_DISPERSION_MM,
+) -> list[float]:
+    """Fixation durations (s) found by a dispersion-threshold detector in valid, contiguous samples.
+
+    ``t_s``, ``x_mm``, ``y_mm``, ``valid`` have shape (n,); a lost sample ends a fixation. A duration is
+    the time from the first to the last sample plus one sample period.
+    """
+    n = t_s.size
+    if n < 2:
+        return []
+    dt = float(np.median(np.diff(t_s)))
+    min_n = max(2, round(min_s / dt))
+    xs, ys, ok = x_mm.tolist(), y_mm.tolist(), valid.tolist()
+    out: list[float] = []
+    i = 0
+    while i + min_n <= n:
+        if not all(ok[i : i + min_n]):
+            i += 1
+            continue
+        wx, wy = xs[i : i + min_n], ys[i : i + min_n]
+        lo_x, hi_x, lo_y, hi_y = min(wx), max(wx), min(wy), max(wy)
+        if (hi_x - lo_x) + (hi_y - lo_y) > dispersion_mm:
+            i += 1
+            continue
+        j = i + min_n
+        while j < n and ok[j]:
+            nx, ny = xs[j], ys[j]
+            lo2, hi2, lo3, hi3 = min(lo_x, nx), max(hi_x, nx), min(lo_y, ny), max(hi_y, ny)
+            if (hi2 - lo2) + (hi3 - lo3) > dispersion_mm:
+                break
+            lo_x, hi_x, lo_y, hi_y = lo2, hi2, lo3, hi3
+            j += 1
+        out.append(float(t_s[j - 1] - t_s[i]) + dt)
+        i = j
+    return out
+
+
 def _summary(values: Iterable[float]) -> dict[str, float]:
     v = np.array([x for x in values if math.isfinite(x)])
     if v.size == 0:
@@ -146,6 +198,13 @@ def study_stats(runs: Sequence[TrialRun]) -> dict[str, object]:
         ),
         "valid_fraction": round(float(valid.mean()), 3),
         "fixation_s_generated": _summary(fixations),
+        "fixation_s_detected": _summary(
+            d
+            for run in runs
+            for d in detect_fixations(
+                run.record.gaze_t_s, run.record.gaze_x_mm, run.record.gaze_y_mm, run.record.gaze_valid
+            )
+        ),
         "gaze_lead_s_generated": _summary(ep.gaze_lead_s for run in runs for ep in run.episodes),
         "offset_mm": _summary(math.hypot(*run.offset_mm) for run in runs),
     }

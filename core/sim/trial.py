@@ -14,8 +14,8 @@ import numpy.typing as npt
 
 from gazeintent.messages import TaskObject
 from gazeintent.sim.gaze import GazeSynth
-from gazeintent.sim.participant import Episode, Fixation, Participant
 from gazeintent.sim.params import SimParams
+from gazeintent.sim.participant import Episode, Fixation, Participant
 from gazeintent.sim.traits import Traits, draw_traits
 from gazeintent.task.layout import generate_layout
 from gazeintent.task.rules import BlockCopyTask

@@ -335,8 +335,9 @@ class GuardedDriver(MotorDriver):
                 with self._lock:
                     gov.crouch_now(self.clock(), "closing")
                 period = 1.0 / self.params.rate_hz
-                deadline = self.clock() + self.params.crouch_timeout_s + 1.0
-                while gov.phase == "crouching" and self._connected and self.clock() < deadline:
+                # bounded by real time as well as by the governor's own crouch timeout
+                deadline = time.monotonic() + self.params.crouch_timeout_s + 1.0
+                while gov.phase == "crouching" and self._connected and time.monotonic() < deadline:
                     self.tick()
                     time.sleep(period)
         finally:

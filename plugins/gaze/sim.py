@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+
 import numpy as np
 from pydantic import Field
 
@@ -32,6 +33,9 @@ __all__ = ["SimulatedParticipant"]
 
 #: The longest the loop sleeps, s of wall time: bounds how late ``stop`` is noticed.
 MAX_SLEEP_S = 0.02
+#: The shortest the loop sleeps, s of wall time: above ~250 samples/s, samples leave in small bursts
+#: (each still stamped with its own time) instead of costing one rendering call per sample.
+MIN_BATCH_S = 0.004
 #: A mirror that disagrees with the task node's state for this long (s, simulated) is replaced by it.
 RESYNC_AFTER_S = 2.0
 #: Gaze continues this long (s, simulated) after the last placement before ``run`` returns.
@@ -66,6 +70,7 @@ class SimulatedParticipant(GazeSource):
         self.sp: SimulatedParticipantParams = params
         self._lock = threading.Lock()
         self._state: TaskState | None = None
+        self._state_version = 0
         self._goal: MotionGoal | None = None
         self._goal_seen: MotionGoal | None = None
         self._done = False
@@ -78,6 +83,7 @@ class SimulatedParticipant(GazeSource):
         self._goal_matches = 0
         self._adaptations = 0
         self._resyncs = 0
+        self._resync_checked: tuple[int, int, bool] | None = None
 
     # -- what the node tells us (from the node's thread) ------------------------------------
 
@@ -85,6 +91,7 @@ class SimulatedParticipant(GazeSource):
         """Keep the latest task state (the first one gives the layout)."""
         with self._lock:
             self._state = state
+            self._state_version += 1
 
     def on_goal(self, goal: MotionGoal) -> None:
         """Keep the robot's latest goal (the participant may adapt to it)."""
@@ -212,7 +219,7 @@ class SimulatedParticipant(GazeSource):
                 if self._done:
                     return
             due_wall = wall0 + (t_rendered + 1.0 / behaviour.rate_hz - sim0) / p.speed
-            stop.wait(min(MAX_SLEEP_S, max(0.0, due_wall - time.time())))
+            stop.wait(min(MAX_SLEEP_S, max(MIN_BATCH_S, due_wall - time.time())))
 
     def _wait_for_state(self, stop: threading.Event) -> TaskState | None:
         announced = False
@@ -242,6 +249,10 @@ class SimulatedParticipant(GazeSource):
             state = self._state
         if state is None:
             return None
+        key = (self._state_version, len(task.history), t - last_action_t >= RESYNC_AFTER_S)
+        if key == self._resync_checked:
+            return None  # nothing new since the last comparison
+        self._resync_checked = key
         mine = ({o.id: o.state for o in task.objects}, task.held)
         theirs = ({o.id: o.state for o in state.objects}, state.held)
         if mine == theirs:

@@ -20,7 +20,12 @@ def test_true_gaze_rests_on_fixations_and_moves_along_saccades() -> None:
 
 
 def _quiet(**overrides: object) -> SimParams:
-    base = {"noise_sd_mm": (0.0, 0.0), "drift_sd_mm": 0.0, "calibration_offset_sd_mm": 0.0, "blink_rate_hz": 0.0}
+    base = {
+        "noise_sd_mm": (0.0, 0.0),
+        "drift_sd_mm": 0.0,
+        "calibration_offset_sd_mm": 0.0,
+        "blink_rate_hz": 0.0,
+    }
     return SimParams.model_validate({**base, "loss_rate_hz": 0.0, **overrides})
 
 

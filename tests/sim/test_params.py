@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 from pydantic import ValidationError
 
@@ -43,3 +45,9 @@ def test_every_parameter_says_where_its_number_comes_from() -> None:
         assert info.description, f"SimParams.{name} has no description"
     for preset, values in PRESETS.items():
         assert set(values) <= set(SimParams.model_fields), preset
+
+
+def test_the_simulator_page_lists_every_parameter() -> None:
+    page = (Path(__file__).parents[2] / "docs" / "simulator.md").read_text(encoding="utf-8")
+    missing = [name for name in SimParams.model_fields if name != "layout" and f"`{name}`" not in page]
+    assert not missing, f"docs/simulator.md does not describe {missing}"

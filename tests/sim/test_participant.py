@@ -22,7 +22,9 @@ def test_a_pick_episode_ends_dwelling_on_the_piece_it_picks(seed: int) -> None:
     assert ep.phase == "pick" and ep.action == "pick" and ep.object == ep.piece
     assert ep.object in {o.id for o in task.pick_candidates()}
     partner = task.object(ep.partner or "")
-    assert partner.role == "target" and partner.state == "open" and partner.kind == task.object(ep.object).kind
+    assert (
+        partner.role == "target" and partner.state == "open" and partner.kind == task.object(ep.object).kind
+    )
     starts = [f.t_start_s for f in ep.fixations]
     assert starts == sorted(starts)
     for a, b in zip(ep.fixations, ep.fixations[1:], strict=False):
@@ -53,7 +55,9 @@ def test_the_hand_reaches_the_object_at_the_action() -> None:
     person, task = _setup(1)
     ep = person.plan(task, 0.0)
     assert ep.hand_at(ep.t_start_s) == pytest.approx(ep.hand_from)
-    assert ep.hand_at(ep.t_action_s) == pytest.approx((task.object(ep.object).x_mm, task.object(ep.object).y_mm))
+    assert ep.hand_at(ep.t_action_s) == pytest.approx(
+        (task.object(ep.object).x_mm, task.object(ep.object).y_mm)
+    )
 
 
 def test_adapting_to_the_robot_goal() -> None:

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from gazeintent import paper
 from gazeintent.sim import SimParams
-from gazeintent.sim.stats import main, simulate_study, study_stats
+from gazeintent.sim.stats import detect_fixations, main, simulate_study, study_stats
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +32,9 @@ def _get(stats: dict[str, object], *keys: str) -> float:
 
 
 @pytest.mark.parametrize("preset", ["lab", "realistic"])
-def test_episode_durations_are_near_the_papers(preset: str, lab: dict[str, object], realistic: dict[str, object]) -> None:
+def test_episode_durations_are_near_the_papers(
+    preset: str, lab: dict[str, object], realistic: dict[str, object]
+) -> None:
     stats = lab if preset == "lab" else realistic
     assert abs(_get(stats, "pick", "duration_s", "mean") - paper.PICK_EPISODE_MEAN_S) < 0.8
     assert abs(_get(stats, "place", "duration_s", "mean") - paper.PLACE_EPISODE_MEAN_S) < 0.8
@@ -67,3 +70,15 @@ def test_the_command_prints_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["--participants", "1", "--trials", "1", "--json"]) == 0
     stats = json.loads(capsys.readouterr().out)
     assert stats["trials"] == 1 and stats["preset"] == "lab" and "pick" in stats
+
+
+def test_the_fixation_detector_finds_clean_fixations_and_splits_at_losses() -> None:
+    t = np.arange(150) / 75.0  # 2 s
+    x = np.where(t < 1.0, 100.0, 300.0)
+    y = np.full(t.size, 50.0)
+    valid = np.ones(t.size, dtype=bool)
+    assert detect_fixations(t, x, y, valid) == pytest.approx([1.0, 1.0], abs=1e-9)
+    valid[30] = False  # a blink in the first fixation
+    found = detect_fixations(t, x, y, valid)
+    assert len(found) == 3 and found[0] == pytest.approx(30 / 75)
+    assert detect_fixations(t, np.arange(150) * 10.0, y, np.ones(150, dtype=bool)) == [], "a moving eye"

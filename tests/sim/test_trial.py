@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from collections import Counter
 
 import numpy as np
@@ -36,7 +37,7 @@ def test_the_events_replay_under_the_rules_and_finish_the_task(record: TrialReco
     assert actions["place"] == paper.TO_COMPLETE
     assert actions["pick"] == actions["place"] + actions["reject"]
     times = [t for t, *_ in record.events]
-    assert all(b - a >= paper.GRIPPER_S for a, b in zip(times, times[1:], strict=False)), "the gripper's 1.3 s"
+    assert all(b - a >= paper.GRIPPER_S for a, b in itertools.pairwise(times)), "the gripper's 1.3 s"
     for t, action, obj, piece in record.events:
         if action == "pick":
             assert obj == piece

@@ -14,10 +14,16 @@ from gazeintent.task import BlockCopyTask, TaskRuleError
 
 
 class TaskNodeOutput:
-    """Collects gaze, events and poses; applies events to ``task`` and reports the state back."""
+    """Collects gaze, events and poses; applies events to ``task`` and reports the state back.
 
-    def __init__(self, task: BlockCopyTask, source: GazeSource | None = None) -> None:
+    With ``applies=False`` it plays a task node that drops every event.
+    """
+
+    def __init__(
+        self, task: BlockCopyTask, source: GazeSource | None = None, *, applies: bool = True
+    ) -> None:
         self.task = task
+        self.applies = applies
         self.source = source
         self.gazes: list[dict[str, Any]] = []
         self.events: list[dict[str, Any]] = []
@@ -33,6 +39,8 @@ class TaskNodeOutput:
 
     def task_event(self, **event: Any) -> None:
         self.events.append(event)
+        if not self.applies:  # a task node that ignores the events: its state never moves
+            return
         try:
             self.task.apply(event["t"], event["action"], event.get("object"), event.get("piece"))
         except TaskRuleError as err:

@@ -36,7 +36,7 @@ def test_pick_then_matching_place_completes_a_location() -> None:
     assert task.place_candidates() == []
     (ev,) = task.apply(11.0, "pick", "s01")
     assert (ev.action, ev.object, ev.piece) == ("pick", "s01", "s01")
-    assert task.phase == "place" and task.held == "s01" and task.held_orientation == 1
+    assert str(task.phase) == "place" and task.held == "s01" and task.held_orientation == 1
     assert task.object("s01").state == "held"
     assert [o.id for o in task.place_candidates()] == ["t01"]
     (ev,) = task.apply(13.0, "place", "t01", "s01")
