@@ -30,6 +30,7 @@ from gazeintent import paper
 __all__ = [
     "TICK_EPS_S",
     "OnlineVap",
+    "ProfileWindows",
     "ResampledGaze",
     "VapParams",
     "attention",
@@ -199,6 +200,45 @@ def end_ticks(gaze: ResampledGaze, t_end_s: FloatArray) -> IntArray:
     return np.floor((np.asarray(t_end_s, dtype=float) - gaze.t0_s) * gaze.rate_hz + TICK_EPS_S).astype(np.int64)
 
 
+class ProfileWindows:
+    """Cuts windows out of a session's attention profile without copying the whole profile.
+
+    The profile is stored once per object, transposed and zero-padded by one window on both
+    sides; a window is then a slice of a sliding-window view, gathered only for the objects and end
+    ticks asked for.
+
+    :param profile: shape (n_ticks, m), attention per tick and object.
+    :param n_window: window length in ticks.
+    """
+
+    def __init__(self, profile: FloatArray, n_window: int) -> None:
+        n_ticks, m = profile.shape
+        self.n_ticks, self.n_objects, self.n_window = n_ticks, m, n_window
+        self._padded = np.zeros((m, n_ticks + 2 * n_window))
+        self._padded[:, n_window : n_window + n_ticks] = profile.T
+        self._view = np.lib.stride_tricks.sliding_window_view(self._padded, n_window, axis=1)
+
+    def get(self, ends: IntArray, columns: IntArray | None = None) -> FloatArray:
+        """Windows ending at (and including) each end tick, newest last; zeros outside the data.
+
+        Parameters
+        ----------
+        ends : shape (k,)
+            End tick of each window (negative: before the first tick).
+        columns : shape (c,), optional
+            Objects to cut (default: all).
+
+        Returns
+        -------
+        shape (k, c, n_window).
+        """
+        # padded index of tick t is t + n_window; the window ending at e starts at padded e + 1
+        starts = np.clip(np.asarray(ends, dtype=np.int64) + 1, 0, self.n_ticks + self.n_window)
+        cols = np.arange(self.n_objects) if columns is None else np.asarray(columns, dtype=np.int64)
+        out: FloatArray = self._view[cols[None, :], starts[:, None]]
+        return out
+
+
 def windows(profile: FloatArray, ends: IntArray, n_window: int) -> FloatArray:
     """Windows of ``n_window`` ticks ending at (and including) each end tick, newest last.
 
@@ -217,14 +257,7 @@ def windows(profile: FloatArray, ends: IntArray, n_window: int) -> FloatArray:
     -------
     shape (k, m, n_window).
     """
-    n_ticks, m = profile.shape
-    padded = np.zeros((n_ticks + 2 * n_window, m))
-    padded[n_window : n_window + n_ticks] = profile
-    # an end tick maps to padded row end + n_window; clip far-out ends into the zero margins
-    rows = np.clip(np.asarray(ends, dtype=np.int64) + n_window, n_window - 1, n_ticks + 2 * n_window - 1)
-    offsets = np.arange(-n_window + 1, 1)
-    idx = rows[:, None] + offsets[None, :]  # (k, n_window)
-    return np.ascontiguousarray(np.transpose(padded[idx], (0, 2, 1)))
+    return ProfileWindows(profile, n_window).get(ends)
 
 
 class OnlineVap:
@@ -244,6 +277,7 @@ class OnlineVap:
         self._t0: float | None = None
         self._next_tick = 0  # index of the next tick to fill
         self._last: tuple[float, float, float, bool] | None = None  # t, x, y, valid of the newest sample
+        self._newest_src_t = math.nan
 
     @property
     def n_objects(self) -> int:
@@ -253,6 +287,11 @@ class OnlineVap:
     def ticks(self) -> int:
         """Number of ticks filled so far (the newest tick is ``ticks - 1``)."""
         return self._next_tick
+
+    @property
+    def newest_source_t_s(self) -> float:
+        """Input time (s) of the sample held by the newest tick (NaN before the first tick)."""
+        return self._newest_src_t
 
     def tick_time_s(self, k: int) -> float:
         """Time of tick ``k`` on the input clock, s (requires at least one sample)."""
@@ -293,6 +332,7 @@ class OnlineVap:
         ok = vs & (tick_t - src_t <= p.hold_max_s + TICK_EPS_S) & np.isfinite(xs) & np.isfinite(ys)
         att = attention(xs, ys, ok, self._xy[:, 0], self._xy[:, 1], p.sigma_mm)  # (n_new, m)
         self._ring[:, ks % p.n_window] = att.T
+        self._newest_src_t = float(src_t[-1])
         self._next_tick = last_tick + 1
         self._last = (t_s, x_mm, y_mm, valid)
         return n_new

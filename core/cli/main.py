@@ -22,6 +22,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "gazeintent.cli.sim_cmd",
     # predictors (sessions, training, evaluation, benchmarks)
     # actuators (benchmarks)
+    "gazeintent.cli.bench_ik",
 )
 
 app = typer.Typer(

@@ -35,22 +35,19 @@ FloatArray = npt.NDArray[np.float64]
 _BLOCK_ROWS = 8192
 
 
-def sq_distances(a: FloatArray, b: FloatArray) -> FloatArray:
+def sq_distances(a: npt.NDArray[Any], b: npt.NDArray[Any]) -> npt.NDArray[Any]:
     """Squared Euclidean distances, shape (len(a), len(b)), by ``|a|² + |b|² − 2 a·b`` (BLAS), ≥ 0."""
-    d = (a * a).sum(axis=1)[:, None] + (b * b).sum(axis=1)[None, :] - 2.0 * (a @ b.T)
+    d = a @ b.T
+    d *= -2.0
+    d += np.einsum("ij,ij->i", a, a)[:, None]
+    d += np.einsum("ij,ij->i", b, b)[None, :]
     return np.maximum(d, 0.0, out=d)
 
 
-def rbf_kernel(a: FloatArray, b: FloatArray, gamma: float, *, single_exp: bool = False) -> FloatArray:
-    """``exp(-gamma |a - b|²)``, shape (len(a), len(b)), float64.
-
-    ``single_exp`` evaluates the exponential in single precision (relative error below 1e-6), about
-    ten times faster than double-precision ``exp`` on this machine; used by the t_prior sweep.
-    """
+def rbf_kernel(a: npt.NDArray[Any], b: npt.NDArray[Any], gamma: float) -> npt.NDArray[Any]:
+    """``exp(-gamma |a - b|²)``, shape (len(a), len(b)), in the inputs' precision."""
     d = sq_distances(a, b)
     d *= -gamma
-    if single_exp:
-        return np.exp(d.astype(np.float32)).astype(np.float64)
     return np.exp(d, out=d)
 
 
@@ -144,16 +141,21 @@ class VapSVC(ClassifierMixin, BaseEstimator):
         self.calibrated_ = calibrated
         return self
 
-    def raw_decision(self, X: FloatArray, *, single_exp: bool = False) -> FloatArray:
-        """:meth:`decision_function` without input validation (X: float64, shape (n, n_features_in_)).
+    def raw_decision(self, X: FloatArray, *, single: bool = False) -> FloatArray:
+        """:meth:`decision_function` without input validation (X: shape (n, n_features_in_)).
 
-        ``single_exp``: evaluate the kernel's exponentials in single precision (see :func:`rbf_kernel`).
+        ``single``: compute the kernel in single precision (decision values within about 1e-5 of
+        double precision; float32 ``exp`` is about ten times faster on this machine). The t_prior
+        sweep uses it; training, ``predict_proba`` and the online plugins use double precision.
         """
+        dtype = np.float32 if single else np.float64
+        sv = self.support_vectors_.astype(dtype)
+        coef = self.dual_coef_.astype(dtype)
         out = np.empty(X.shape[0])
         for start in range(0, X.shape[0], _BLOCK_ROWS):
-            block = X[start : start + _BLOCK_ROWS]
-            kernel = rbf_kernel(block, self.support_vectors_, self.gamma_, single_exp=single_exp)
-            out[start : start + block.shape[0]] = kernel @ self.dual_coef_
+            block = X[start : start + _BLOCK_ROWS].astype(dtype, copy=False)
+            kernel = rbf_kernel(block, sv, self.gamma_)
+            out[start : start + block.shape[0]] = kernel @ coef
         return out + self.intercept_
 
     def decision_function(self, X: Any) -> FloatArray:

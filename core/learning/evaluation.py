@@ -328,7 +328,7 @@ def _score_fold(
                     label_pred = proba_rows >= 0.5
                 else:
                     model = models[pred]
-                    dec = model.raw_decision(np.ascontiguousarray(x), single_exp=True)
+                    dec = model.raw_decision(x, single=True)
                     proba_rows = model.proba_from_decision(dec)[:, 1]
                     label_pred = dec > 0
                 # per-object accuracy per t_prior: rows are (episode, shift, candidate) in C order

@@ -20,7 +20,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gazeintent.sessions import Episode, Session
-from gazeintent.vap import ResampledGaze, VapParams, end_ticks, profiles, resample, windows
+from gazeintent.vap import ProfileWindows, ResampledGaze, VapParams, end_ticks, profiles, resample
 
 __all__ = [
     "FEATURE_SETS",
@@ -89,7 +89,7 @@ class SessionProfile:
 
     session: Session
     gaze: ResampledGaze
-    profile: FloatArray  # (n_ticks, m)
+    windows: ProfileWindows  # the attention profile, (n_ticks, m), ready to cut windows from
     column: dict[str, int]
     kinds: IntArray  # (m,)
 
@@ -100,7 +100,7 @@ def session_profile(session: Session, params: VapParams) -> SessionProfile:
     xy = np.array([[o.x_mm, o.y_mm] for o in session.objects], dtype=float)
     column = {o.id: i for i, o in enumerate(session.objects)}
     kinds = np.array([o.kind for o in session.objects], dtype=np.int64)
-    return SessionProfile(session, gaze, profiles(gaze, xy, params), column, kinds)
+    return SessionProfile(session, gaze, ProfileWindows(profiles(gaze, xy, params), params.n_window), column, kinds)
 
 
 def episode_windows(
@@ -128,11 +128,11 @@ def episode_windows(
     """
     ends = end_ticks(sp.gaze, episode.t_action_s - np.asarray(t_prior_s, dtype=float))
     cols = np.array([sp.column[c] for c in episode.candidates], dtype=np.int64)
-    f1 = windows(sp.profile[:, cols], ends, params.n_window)  # (s, k, W)
+    f1 = sp.windows.get(ends, cols)  # (s, k, W)
     if not with_f2:
         return f1
     tcols = np.array([sp.column[t] for t in episode.open_targets], dtype=np.int64)
-    tw = windows(sp.profile[:, tcols], ends, params.n_window)  # (s, T, W)
+    tw = sp.windows.get(ends, tcols)  # (s, T, W)
     f2 = f2_windows(tw, sp.kinds[tcols], sp.kinds[cols])
     return np.concatenate([f1, f2], axis=-1)
 

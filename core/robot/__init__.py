@@ -11,4 +11,10 @@ from gazeintent.robot.description import (
     load_description,
 )
 
-__all__ = ["SIDECAR_FORMAT", "RobotDescription", "RobotDescriptionError", "default_urdf_path", "load_description"]
+__all__ = [
+    "SIDECAR_FORMAT",
+    "RobotDescription",
+    "RobotDescriptionError",
+    "default_urdf_path",
+    "load_description",
+]

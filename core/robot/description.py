@@ -97,11 +97,13 @@ def _joint_specs(urdf_xml: str, where: Path) -> tuple[JointSpec, ...]:
     try:
         model = pin.buildModelFromXML(urdf_xml)
     except (RuntimeError, ValueError) as exc:
-        raise RobotDescriptionError(f"{where}: Pinocchio cannot read this URDF ({exc}); check that it is valid URDF") from exc
+        raise RobotDescriptionError(
+            f"{where}: Pinocchio cannot read this URDF ({exc}); check that it is valid URDF"
+        ) from exc
     if model.nq != model.nv:
         raise RobotDescriptionError(
-            f"{where}: the model has {model.nq} configuration values for {model.nv} joints; use `revolute` or "
-            "`prismatic` joints with limits, not `continuous` or floating ones"
+            f"{where}: the model has {model.nq} configuration values for {model.nv} joints; "
+            "use `revolute` or `prismatic` joints with limits, not `continuous` or floating ones"
         )
     specs = []
     for i in range(1, model.njoints):
@@ -116,9 +118,13 @@ def _joint_specs(urdf_xml: str, where: Path) -> tuple[JointSpec, ...]:
         )
     for s in specs:
         if not (np.isfinite(s.lower_rad) and np.isfinite(s.upper_rad) and s.lower_rad < s.upper_rad):
-            raise RobotDescriptionError(f"{where}: joint {s.name!r} has no usable limits; give it <limit lower upper>")
+            raise RobotDescriptionError(
+                f"{where}: joint {s.name!r} has no usable limits; give it <limit lower upper>"
+            )
         if not (np.isfinite(s.max_velocity_rad_s) and s.max_velocity_rad_s > 0):
-            raise RobotDescriptionError(f"{where}: joint {s.name!r} needs a positive <limit velocity=...> (rad/s)")
+            raise RobotDescriptionError(
+                f"{where}: joint {s.name!r} needs a positive <limit velocity=...> (rad/s)"
+            )
     return tuple(specs)
 
 
@@ -131,7 +137,8 @@ def _configuration(
         extra = [k for k in value if k not in names]
         if missing or extra:
             raise RobotDescriptionError(
-                f"{where}: configuration {name!r} must give every joint by name; missing {missing}, unknown {extra}"
+                f"{where}: configuration {name!r} must give every joint by name; "
+                f"missing {missing}, unknown {extra}"
             )
         q = np.array([float(value[n]) for n in names], dtype=float)
     else:
@@ -144,7 +151,9 @@ def _configuration(
     hi = np.array([j.upper_rad for j in joints])
     outside = [names[i] for i in np.flatnonzero((q < lo) | (q > hi))]
     if outside:
-        raise RobotDescriptionError(f"{where}: configuration {name!r} puts joints {outside} outside their limits")
+        raise RobotDescriptionError(
+            f"{where}: configuration {name!r} puts joints {outside} outside their limits"
+        )
     return q
 
 
@@ -165,7 +174,9 @@ def load_description(
     """
     path = Path(urdf_path) if urdf_path is not None else default_urdf_path()
     if not path.is_file():
-        raise RobotDescriptionError(f"robot URDF {path} does not exist; set the kinematics param urdf_path to your file")
+        raise RobotDescriptionError(
+            f"robot URDF {path} does not exist; set the kinematics param urdf_path to your file"
+        )
     xml = path.read_text(encoding="utf-8")
     joints = _joint_specs(xml, path)
 
@@ -177,11 +188,13 @@ def load_description(
         except json.JSONDecodeError as exc:
             raise RobotDescriptionError(f"{side_path}: not valid JSON ({exc})") from exc
         if sidecar.get("format") != SIDECAR_FORMAT:
-            raise RobotDescriptionError(f"{side_path}: expected \"format\": \"{SIDECAR_FORMAT}\"")
+            raise RobotDescriptionError(f'{side_path}: expected "format": "{SIDECAR_FORMAT}"')
 
     frame = tip_frame if tip_frame is not None else sidecar.get("tip_frame")
     if not frame:
-        raise RobotDescriptionError(f"{path}: no tip frame; give tip_frame in the params or in {side_path.name}")
+        raise RobotDescriptionError(
+            f"{path}: no tip frame; give tip_frame in the params or in {side_path.name}"
+        )
     import pinocchio as pin
 
     model = pin.buildModelFromXML(xml)
@@ -189,7 +202,9 @@ def load_description(
         raise RobotDescriptionError(
             f"{path}: no frame named {frame!r}; frames are {[f.name for f in model.frames]}"
         )
-    axis = np.asarray(tip_axis if tip_axis is not None else sidecar.get("tip_axis", (1.0, 0.0, 0.0)), dtype=float)
+    axis = np.asarray(
+        tip_axis if tip_axis is not None else sidecar.get("tip_axis", (1.0, 0.0, 0.0)), dtype=float
+    )
     if axis.shape != (3,) or not np.linalg.norm(axis) > 0:
         raise RobotDescriptionError(f"{path}: tip_axis must be a non-zero 3-vector, got {axis.tolist()}")
     axis = axis / np.linalg.norm(axis)
@@ -201,8 +216,14 @@ def load_description(
         configs["crouch"] = _configuration("crouch", crouch_rad, joints, path)
     if "crouch" not in configs:
         raise RobotDescriptionError(
-            f"{path}: no crouch configuration; give crouch_rad in the params or a \"crouch\" entry in {side_path.name}"
+            f"{path}: no crouch configuration; give crouch_rad in the params "
+            f'or a "crouch" entry in {side_path.name}'
         )
     return RobotDescription(
-        urdf_path=path, urdf_xml=xml, joints=joints, tip_frame=str(frame), tip_axis=axis, configurations=configs
+        urdf_path=path,
+        urdf_xml=xml,
+        joints=joints,
+        tip_frame=str(frame),
+        tip_axis=axis,
+        configurations=configs,
     )

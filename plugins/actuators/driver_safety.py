@@ -18,6 +18,8 @@ reopened every ``retry_s``; after reconnecting torque stays off until the next c
 
 from __future__ import annotations
 
+import atexit
+import functools
 import logging
 import math
 import signal
@@ -27,7 +29,7 @@ from abc import abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import FrameType
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -35,13 +37,13 @@ from pydantic import Field
 
 from gazeintent.roles import DriverState, JointSpec, MotorDriver, PluginContext, PluginParams
 
-__all__ = ["DriverFault", "GovernorStep", "GuardedDriver", "SafetyGovernor", "SafetyParams"]
+__all__ = ["DriverFaultError", "GovernorStep", "GuardedDriver", "SafetyGovernor", "SafetyParams"]
 
 FloatArray = npt.NDArray[np.float64]
 Phase = Literal["off", "active", "crouching"]
 
 
-class DriverFault(RuntimeError):
+class DriverFaultError(RuntimeError):
     """The hardware did not do what was asked (port lost, servo silent, corrupt reply), in words."""
 
 
@@ -60,6 +62,8 @@ class SafetyParams(PluginParams):
         (goal = present position first); false keeps torque off until the driver is reopened.
     :param crouch_on_close: ``close`` drives to the crouch before turning torque off.
     :param handle_signals: turn torque off on SIGINT/SIGTERM (then run the previous handler).
+    :param signal_action: ``torque_off`` (at once) or ``crouch_then_off`` (the tick thread drives to the
+        crouch first, for at most ``crouch_timeout_s``; a second signal turns torque off at once).
     :param max_failed_ticks: consecutive failed ticks after which the link counts as lost.
     :param retry_s: time between reconnection attempts while the link is lost, s.
     """
@@ -74,6 +78,7 @@ class SafetyParams(PluginParams):
     rearm_on_command: bool = True
     crouch_on_close: bool = True
     handle_signals: bool = True
+    signal_action: Literal["torque_off", "crouch_then_off"] = "torque_off"
     max_failed_ticks: int = Field(default=3, ge=1)
     retry_s: float = Field(default=0.5, gt=0.0)
 
@@ -85,6 +90,20 @@ class GovernorStep:
     goal: FloatArray
     torque_on: bool
     phase: Phase
+
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def _atomic(method: _F) -> _F:
+    """Run a governor method under the governor's own lock (commands and ticks come from two threads)."""
+
+    @functools.wraps(method)
+    def locked(self: SafetyGovernor, *args: Any, **kwargs: Any) -> Any:
+        with self._mutex:
+            return method(self, *args, **kwargs)
+
+    return cast(_F, locked)
 
 
 class SafetyGovernor:
@@ -129,11 +148,13 @@ class SafetyGovernor:
         self.reason = "not armed yet"
         self._rearm = False
         self._final = False
+        self._mutex = threading.RLock()
 
     def clamp(self, q: FloatArray) -> FloatArray:
-        """``q`` clamped to the limits (NaN entries are replaced by the lower limit's side: refused)."""
-        return np.minimum(np.maximum(q, self.lower_rad), self.upper_rad)
+        """``q`` clamped to the limits (rad, shape (n,)); callers refuse non-finite values first."""
+        return np.asarray(np.minimum(np.maximum(q, self.lower_rad), self.upper_rad), dtype=float)
 
+    @_atomic
     def arm(self, q_present: FloatArray, now_s: float) -> None:
         """Hold the present position with torque on (goal = present, clamped), from ``now_s``."""
         self.goal = self.clamp(np.asarray(q_present, dtype=float))
@@ -143,17 +164,28 @@ class SafetyGovernor:
         self.reason = ""
         self._rearm = False
 
-    def force_off(self, reason: str) -> None:
-        """Torque off now (a fault, a lost link, a signal), until a command re-arms."""
+    @_atomic
+    def force_off(self, reason: str, *, latch: bool = False) -> None:
+        """Torque off now (a fault, a lost link, a signal), until a command re-arms.
+
+        ``latch``: no command re-arms (a servo's hardware error, a bug in the driver loop): the
+        driver must be closed and opened again.
+        """
         self.phase = "off"
         self.reason = reason
         self._rearm = False
+        if latch:
+            self._final = True
 
-    def command(self, q: FloatArray, now_s: float) -> None:
-        """Take a new command (rad, shape (n,)); non-finite commands are refused (kept as the last one)."""
+    @_atomic
+    def command(self, q: FloatArray, now_s: float) -> bool:
+        """Take a new command (rad, shape (n,)); returns False for a refused one (wrong shape, not finite).
+
+        A refused command changes nothing, not even the watchdog's clock.
+        """
         q = np.asarray(q, dtype=float)
         if q.shape != self.lower_rad.shape or not np.all(np.isfinite(q)):
-            return
+            return False
         self.target = self.clamp(q)
         self.last_command_s = now_s
         if self.phase == "crouching" and not self._final:
@@ -161,7 +193,9 @@ class SafetyGovernor:
             self.reason = ""
         elif self.phase == "off" and self.rearm_on_command and not self._final:
             self._rearm = True
+        return True
 
+    @_atomic
     def crouch_now(self, now_s: float, reason: str) -> None:
         """Go to the crouch and then torque off, now (used by ``close``); commands no longer cancel it."""
         if self.phase == "active":
@@ -170,6 +204,7 @@ class SafetyGovernor:
             self.reason = reason
         self._final = True
 
+    @_atomic
     def step(self, now_s: float, q_present: FloatArray) -> GovernorStep:
         """One tick: the goal to send and whether torque should be on.
 
@@ -185,7 +220,9 @@ class SafetyGovernor:
             self.phase = "crouching"
             self.crouch_started_s = now_s
             self.trips += 1
-            self.reason = f"watchdog: no command for {now_s - self.last_command_s:.3f} s (limit {self.watchdog_s} s)"
+            self.reason = (
+                f"watchdog: no command for {now_s - self.last_command_s:.3f} s (limit {self.watchdog_s} s)"
+            )
         if self.phase == "off":
             self.goal = self.clamp(np.asarray(q_present, dtype=float))
             return GovernorStep(goal=self.goal.copy(), torque_on=False, phase="off")
@@ -195,7 +232,9 @@ class SafetyGovernor:
             there = bool(np.all(np.abs(np.asarray(q_present) - self.crouch_rad) <= self.tolerance_rad))
             if there or now_s - self.crouch_started_s >= self.crouch_timeout_s:
                 self.phase = "off"
-                self.reason = self.reason + ("; crouched, torque off" if there else "; crouch timed out, torque off")
+                self.reason = self.reason + (
+                    "; crouched, torque off" if there else "; crouch timed out, torque off"
+                )
                 return GovernorStep(goal=self.goal.copy(), torque_on=False, phase="off")
         return GovernorStep(goal=self.goal.copy(), torque_on=True, phase=self.phase)
 
@@ -208,7 +247,7 @@ class GuardedDriver(MotorDriver):
     """A motor driver whose every tick goes through a :class:`SafetyGovernor`.
 
     Subclasses implement the hardware hooks ``_hw_connect``, ``_hw_torque``, ``_hw_exchange``,
-    ``_hw_read``, ``_hw_poll``, ``_hw_disconnect`` and may raise :class:`DriverFault` from any of them.
+    ``_hw_read``, ``_hw_poll``, ``_hw_disconnect`` and may raise :class:`DriverFaultError` from any of them.
     """
 
     Params = SafetyParams
@@ -233,6 +272,7 @@ class GuardedDriver(MotorDriver):
         self._prev_handlers: dict[int, _Handler] = {}
         self._opened = False
         self._closed = False
+        self._signalled = False
         self.ticks = 0
         self.reconnects = 0
         self.loop_errors = 0
@@ -255,15 +295,15 @@ class GuardedDriver(MotorDriver):
     def _hw_read(self) -> FloatArray:
         """Return present angles (rad) without commanding."""
 
-    def _hw_poll(self) -> tuple[str, ...]:
-        """Hardware errors in words (empty: none). Called every few ticks."""
-        return ()
+    def _hw_poll(self) -> tuple[tuple[str, ...], bool]:
+        """Servo faults in words (empty: none) and whether they latch torque off. Called every few ticks."""
+        return (), False
 
     def _hw_emergency_off(self) -> None:
         """Best-effort torque off with the link in an unknown state (no exceptions)."""
         try:
             self._hw_torque(False, self._q)
-        except Exception:  # noqa: BLE001 - best effort on the way down
+        except Exception:
             self.log.exception("driver: torque off failed")
 
     @abstractmethod
@@ -277,6 +317,11 @@ class GuardedDriver(MotorDriver):
         if self._opened and not self._closed:
             return self.read()
         self._joints = tuple(joints)
+        if np.asarray(crouch).shape != (len(self._joints),):
+            raise ValueError(
+                f"{type(self).__name__}.open: crouch has shape {np.asarray(crouch).shape} for "
+                f"{len(self._joints)} joints; give one angle per joint (rad, URDF order)"
+            )
         self._configure(self._joints)
         p = self.params
         margin = p.limit_margin_rad
@@ -297,11 +342,13 @@ class GuardedDriver(MotorDriver):
         )
         self._q = self._governor.crouch_rad.copy()
         self._opened, self._closed = True, False
+        self._signalled = False
         self._stop.clear()
         with self._lock:
             self._try_connect(self.clock(), arm=True)
         if p.handle_signals:
             self._install_signals()
+        atexit.register(self.close)  # an interpreter that exits without close still turns torque off
         if p.tick_thread:
             self._thread = threading.Thread(target=self._run, name=f"{type(self).__name__}-tick", daemon=True)
             self._thread.start()
@@ -310,15 +357,18 @@ class GuardedDriver(MotorDriver):
     def write(self, q: FloatArray) -> None:
         """Command goal angles (rad, URDF order); clamped to limits, reached at the velocity limit."""
         gov = self._require_open()
-        with self._lock:
-            gov.command(np.asarray(q, dtype=float), self.clock())
+        if not gov.command(np.asarray(q, dtype=float), self.clock()):  # never waits for the port
+            self.log.warning(
+                "driver: refused command %s: needs %d finite angles (rad); the last command stands",
+                np.asarray(q).tolist(),
+                len(self._joints),
+            )
         if not self.params.tick_thread:
             self.tick()
 
     def read(self) -> DriverState:
-        """Present angles (rad), health and faults, as of the last tick."""
-        with self._lock:
-            return self._state()
+        """Present angles (rad), health and faults, as of the last tick (never waits for the port)."""
+        return self._state()
 
     def close(self) -> None:
         """Crouch (when ``crouch_on_close``), torque off, release the port. Safe to call twice."""
@@ -351,6 +401,7 @@ class GuardedDriver(MotorDriver):
                     self._hw_disconnect()
                 self._connected = False
             self._restore_signals()
+            atexit.unregister(self.close)
 
     def stats(self) -> dict[str, float | int | str]:
         """Counters for the end-of-run summary."""
@@ -377,8 +428,8 @@ class GuardedDriver(MotorDriver):
                 self.loop_errors += 1
                 self.log.exception("driver: error in the tick loop; torque off")
                 self._faults = (f"driver loop error: {exc!r}; torque off",)
-                if self._governor is not None:
-                    self._governor.force_off(f"driver loop error: {exc!r}")
+                if self._governor is not None:  # latched: a bug must not toggle torque at the tick rate
+                    self._governor.force_off(f"driver loop error: {exc!r}; close and reopen", latch=True)
                 if self._connected:
                     self._hw_emergency_off()
                     self._torque = False
@@ -387,13 +438,13 @@ class GuardedDriver(MotorDriver):
 
     def _run(self) -> None:
         period = 1.0 / self.params.rate_hz
-        next_s = self.clock()
+        next_s = time.monotonic()  # the schedule runs on real time whatever clock the governor uses
         while not self._stop.is_set():
             self.tick()
             next_s += period
-            delay = next_s - self.clock()
+            delay = next_s - time.monotonic()
             if delay < -5 * period:  # a stall: do not try to catch up
-                next_s = self.clock()
+                next_s = time.monotonic()
                 delay = 0.0
             self._stop.wait(max(delay, 0.0))
 
@@ -413,20 +464,22 @@ class GuardedDriver(MotorDriver):
             elif not step.torque_on and self._torque:
                 self._hw_torque(False, step.goal)
                 self._torque = False
-                self.log.warning("driver: torque off (%s)", gov.reason)
+                level = logging.INFO if gov.reason.startswith("closing") else logging.WARNING
+                self.log.log(level, "driver: torque off (%s)", gov.reason)
             self._q = self._hw_exchange(step.goal) if self._torque else self._hw_read()
             self._failed_ticks = 0
             self._link_faults = ()
             if self._poll_due():
-                hw = self._hw_poll()
-                if hw:
-                    if gov.phase != "off" or self._torque:
-                        self.log.error("driver: hardware error %s; torque off", "; ".join(hw))
-                        gov.force_off("hardware error")
-                        self._hw_torque(False, self._q)
-                        self._torque = False
+                hw, latch = self._hw_poll()
+                if hw and (gov.phase != "off" or self._torque):
+                    self.log.error("driver: servo fault: %s; torque off", "; ".join(hw))
+                    gov.force_off(
+                        "servo fault; torque off" + ("; close and reopen" if latch else ""), latch=latch
+                    )
+                    self._hw_torque(False, self._q)
+                    self._torque = False
                 self._faults = hw
-        except DriverFault as fault:
+        except DriverFaultError as fault:
             self._failed_ticks += 1
             self._link_faults = (str(fault),)
             self.log.warning("driver: %s (%d failed ticks in a row)", fault, self._failed_ticks)
@@ -440,7 +493,7 @@ class GuardedDriver(MotorDriver):
         gov = self._require_open()
         try:
             q = self._hw_connect()
-        except DriverFault as fault:
+        except DriverFaultError as fault:
             self._connected = False
             self._link_faults = (str(fault),)
             self._next_retry_s = now + self.params.retry_s
@@ -458,7 +511,7 @@ class GuardedDriver(MotorDriver):
             try:
                 self._hw_torque(True, gov.goal)
                 self._torque = True
-            except DriverFault as fault:
+            except DriverFaultError as fault:
                 self._link_faults = (str(fault),)
                 gov.force_off(str(fault))
         else:
@@ -467,7 +520,9 @@ class GuardedDriver(MotorDriver):
 
     def _lose(self, now: float, why: str) -> None:
         gov = self._require_open()
-        self.log.error("driver: link lost (%s); torque off, reconnecting every %.2f s", why, self.params.retry_s)
+        self.log.error(
+            "driver: link lost (%s); torque off, reconnecting every %.2f s", why, self.params.retry_s
+        )
         gov.force_off(f"link lost: {why}")
         self._hw_emergency_off()
         self._torque = False
@@ -476,6 +531,7 @@ class GuardedDriver(MotorDriver):
         self._next_retry_s = now + self.params.retry_s
 
     def _state(self) -> DriverState:
+        # plain attribute reads, each replaced whole by the tick: a snapshot without the port lock
         gov = self._governor
         faults = list(self._link_faults) + list(self._faults)
         if gov is not None and gov.phase != "active" and gov.reason and self._opened:
@@ -493,7 +549,7 @@ class GuardedDriver(MotorDriver):
         """The safety state machine (for inspection)."""
         return self._require_open()
 
-    def _configure(self, joints: tuple[JointSpec, ...]) -> None:  # noqa: B027 - optional hook
+    def _configure(self, joints: tuple[JointSpec, ...]) -> None:
         """Check the params against the joints (e.g. one servo id per joint); raise ValueError if not."""
 
     # -- signals ----------------------------------------------------------------------------------
@@ -516,6 +572,25 @@ class GuardedDriver(MotorDriver):
 
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
         name = signal.Signals(signum).name
+        gov = self._governor
+        threaded = self._thread is not None and self._thread.is_alive()
+        if (
+            self.params.signal_action == "crouch_then_off"
+            and not self._signalled
+            and threaded
+            and gov is not None
+            and gov.phase == "active"
+            and callable(
+                self._prev_handlers.get(signum)
+            )  # the process lives on (a default handler would end it)
+        ):
+            # the tick thread drives to the crouch and turns torque off (within crouch_timeout_s);
+            # a second signal turns torque off at once
+            self._signalled = True
+            self.log.warning("driver: %s received; crouching, then torque off", name)
+            gov.crouch_now(self.clock(), f"{name} received")
+            self._chain(signum, frame, restore=False)
+            return
         self.log.warning("driver: %s received; torque off", name)
         if self._lock.acquire(timeout=0.5):
             try:
@@ -528,10 +603,16 @@ class GuardedDriver(MotorDriver):
                 self._torque = False
             finally:
                 self._lock.release()
+        self._chain(signum, frame, restore=True)
+
+    def _chain(self, signum: int, frame: FrameType | None, *, restore: bool) -> None:
+        """Run the handler that was installed before ours (the default one re-raises the signal)."""
         prev = self._prev_handlers.get(signum)
-        self._restore_signals()
+        if restore:
+            self._restore_signals()
         if callable(prev):
             prev(signum, frame)
         elif prev == signal.SIG_DFL or prev is None:
+            self._restore_signals()
             signal.signal(signum, signal.SIG_DFL)
             signal.raise_signal(signum)

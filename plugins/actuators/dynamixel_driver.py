@@ -24,7 +24,7 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import Field, field_validator
 
-from gazeintent.plugins.actuators.driver_safety import DriverFault, GuardedDriver, SafetyParams
+from gazeintent.plugins.actuators.driver_safety import DriverFaultError, GuardedDriver, SafetyParams
 from gazeintent.plugins.actuators.xm430 import (
     ADDR,
     BUS_WATCHDOG_TRIPPED,
@@ -42,9 +42,28 @@ __all__ = ["DynamixelDriver"]
 FloatArray = npt.NDArray[np.float64]
 
 #: baud rates the SDK's PortHandler accepts
-SDK_BAUDRATES = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600, 1000000, 1152000,
-                 2000000, 2500000, 3000000, 3500000, 4000000)
+SDK_BAUDRATES = (
+    9600,
+    19200,
+    38400,
+    57600,
+    115200,
+    230400,
+    460800,
+    500000,
+    576000,
+    921600,
+    1000000,
+    1152000,
+    2000000,
+    2500000,
+    3000000,
+    3500000,
+    4000000,
+)
 BROADCAST_ID = 0xFE
+#: status packet error byte: a hardware error is present (see Hardware Error Status)
+ALERT_BIT = 0x80
 
 
 class DynamixelDriver(GuardedDriver):
@@ -126,7 +145,8 @@ class DynamixelDriver(GuardedDriver):
         offsets = p.offsets_rad or (0.0,) * n
         directions = p.directions or (1,) * n
         self._mappings = tuple(
-            JointMapping(servo_id=i, offset_rad=o, direction=d) for i, o, d in zip(p.ids, offsets, directions, strict=True)
+            JointMapping(servo_id=i, offset_rad=o, direction=d)
+            for i, o, d in zip(p.ids, offsets, directions, strict=True)
         )
         self._names = {m.servo_id: name for m, name in zip(self._mappings, names, strict=True)}
 
@@ -145,19 +165,21 @@ class DynamixelDriver(GuardedDriver):
         port = dxl.PortHandler(p.port)
         try:
             opened = port.openPort() and port.setBaudRate(p.baudrate)
-        except Exception as exc:  # noqa: BLE001 - pyserial raises several types; all mean "no port"
-            raise DriverFault(
-                f"cannot open {p.port} ({exc}); check the cable and set actuator.params.port to the U2D2's device"
+        except Exception as exc:
+            raise DriverFaultError(
+                f"cannot open {p.port} ({exc}); check the cable and set actuator.params.port "
+                "to the U2D2's device"
             ) from exc
         if not opened:
             self._close_port(port)
-            raise DriverFault(f"cannot open {p.port} at {p.baudrate} baud")
+            raise DriverFaultError(f"cannot open {p.port} at {p.baudrate} baud")
         self._port, self._ph = port, dxl.PacketHandler(2.0)
         try:
             silent = [m.servo_id for m in self._mappings if not self._ping(m.servo_id)]
             if silent:
-                raise DriverFault(
-                    f"{', '.join(self._who(i) for i in silent)} did not answer a ping on {p.port} at {p.baudrate} "
+                raise DriverFaultError(
+                    f"{', '.join(self._who(i) for i in silent)} did not answer a ping "
+                    f"on {p.port} at {p.baudrate} "
                     "baud; check power, wiring, IDs (actuator.params.ids) and the baud rate"
                 )
             lo = [j.lower_rad + p.limit_margin_rad for j in self._joints]
@@ -204,13 +226,13 @@ class DynamixelDriver(GuardedDriver):
         try:  # one broadcast packet first: it needs no answer and reaches every servo at once
             self._port.is_using = False
             self._ph.write1ByteTxOnly(self._port, BROADCAST_ID, ADDR["torque_enable"][0], 0)
-        except Exception:  # noqa: BLE001 - best effort on the way down
+        except Exception:
             self.log.warning("driver: broadcast torque off failed on %s", self.params.port)
         for m in self._mappings:
             try:
                 self._port.is_using = False
                 self._ph.write1ByteTxRx(self._port, m.servo_id, ADDR["torque_enable"][0], 0)
-            except Exception:  # noqa: BLE001 - best effort on the way down
+            except Exception:
                 self.log.warning("driver: torque off failed for %s", self._who(m.servo_id))
 
     def _hw_exchange(self, goal: FloatArray) -> FloatArray:
@@ -222,38 +244,43 @@ class DynamixelDriver(GuardedDriver):
 
         result = self._call(self._sync_read.txRxPacket)
         if result != dxl.COMM_SUCCESS:
-            raise DriverFault(self._diagnose("present position sync read", result))
+            raise DriverFaultError(self._diagnose("present position sync read", result))
         addr, size = ADDR["present_position"]
         q = np.empty(len(self._mappings))
         for k, m in enumerate(self._mappings):
             if not self._sync_read.isAvailable(m.servo_id, addr, size):
-                raise DriverFault(f"{self._who(m.servo_id)}: no present position in the sync read reply")
+                raise DriverFaultError(f"{self._who(m.servo_id)}: no present position in the sync read reply")
             q[k] = m.to_rad(signed32(self._sync_read.getData(m.servo_id, addr, size)))
         return q
 
-    def _hw_poll(self) -> tuple[str, ...]:
+    def _hw_poll(self) -> tuple[tuple[str, ...], bool]:
         import dynamixel_sdk as dxl
 
         result = self._call(self._status_read.txRxPacket)
         if result != dxl.COMM_SUCCESS:
-            raise DriverFault(self._diagnose("status sync read", result))
+            raise DriverFaultError(self._diagnose("status sync read", result))
         faults: list[str] = []
+        latch = False
         for m in self._mappings:
             i = m.servo_id
             torque = self._status_read.getData(i, *ADDR["torque_enable"])
             error = self._status_read.getData(i, *ADDR["hardware_error_status"])
             watchdog = self._status_read.getData(i, *ADDR["bus_watchdog"])
             if error:
+                latch = True  # the servo needs a reboot; re-arming would only toggle torque
                 faults.append(
-                    f"{self._who(i)}: hardware error: {describe_hardware_error(error)}; the servo turned its torque "
-                    "off; fix the cause and reboot it (power cycle or the Reboot instruction)"
+                    f"{self._who(i)}: hardware error: {describe_hardware_error(error)}; "
+                    "the servo turned its torque off; fix the cause and reboot it "
+                    "(power cycle or the Reboot instruction)"
                 )
             if watchdog == BUS_WATCHDOG_TRIPPED:
-                faults.append(f"{self._who(i)}: bus watchdog tripped (no packet for {self.params.bus_watchdog_ms} ms)")
+                faults.append(
+                    f"{self._who(i)}: bus watchdog tripped (no packet for {self.params.bus_watchdog_ms} ms)"
+                )
                 self._write(i, "bus_watchdog", 0)  # clear it so the servo takes goals again after re-arming
             if self._torque and not torque and not error:
                 faults.append(f"{self._who(i)}: torque went off by itself")
-        return tuple(faults)
+        return tuple(faults), latch
 
     def _hw_disconnect(self) -> None:
         if self._port is not None:
@@ -268,18 +295,18 @@ class DynamixelDriver(GuardedDriver):
         try:
             if port.ser is not None:
                 port.closePort()
-        except Exception:  # noqa: BLE001, S110 - closing a dead port may fail; nothing to do about it
+        except Exception:
             pass
 
     def _call(self, fn: Any, *args: Any) -> Any:
-        """Run one SDK call, turning port exceptions (a vanished device) into a DriverFault."""
+        """Run one SDK call, turning port exceptions (a vanished device) into a DriverFaultError."""
         if self._port is None:
-            raise DriverFault(f"port {self.params.port} is not open")
+            raise DriverFaultError(f"port {self.params.port} is not open")
         try:
             return fn(*args)
-        except Exception as exc:  # noqa: BLE001 - pyserial/termios/OSError: all mean the port is gone
+        except Exception as exc:
             self._port.is_using = False
-            raise DriverFault(f"port {self.params.port} failed: {exc!r}") from exc
+            raise DriverFaultError(f"port {self.params.port} failed: {exc!r}") from exc
 
     def _ping(self, servo_id: int) -> bool:
         import dynamixel_sdk as dxl
@@ -294,10 +321,13 @@ class DynamixelDriver(GuardedDriver):
         fn = {1: self._ph.write1ByteTxRx, 2: self._ph.write2ByteTxRx, 4: self._ph.write4ByteTxRx}[size]
         result, error = self._call(fn, self._port, servo_id, addr, value & ((1 << (8 * size)) - 1))
         if result != dxl.COMM_SUCCESS:
-            raise DriverFault(f"{self._who(servo_id)}: writing {register} failed: {self._ph.getTxRxResult(result)}")
-        if error:
-            raise DriverFault(
-                f"{self._who(servo_id)}: writing {register}={value} refused: {self._ph.getRxPacketError(error)}"
+            raise DriverFaultError(
+                f"{self._who(servo_id)}: writing {register} failed: {self._ph.getTxRxResult(result)}"
+            )
+        if error & ~ALERT_BIT:  # the Alert bit alone reports a hardware error (polled); the write took effect
+            raise DriverFaultError(
+                f"{self._who(servo_id)}: writing {register}={value} refused: "
+                f"{self._ph.getRxPacketError(error)}"
             )
 
     def _send_goals(self, goal: FloatArray) -> None:
@@ -305,10 +335,14 @@ class DynamixelDriver(GuardedDriver):
 
         for m, q in zip(self._mappings, goal, strict=True):
             t = m.to_ticks(float(q)) & 0xFFFFFFFF
-            self._sync_write.changeParam(m.servo_id, [t & 0xFF, (t >> 8) & 0xFF, (t >> 16) & 0xFF, (t >> 24) & 0xFF])
+            self._sync_write.changeParam(
+                m.servo_id, [t & 0xFF, (t >> 8) & 0xFF, (t >> 16) & 0xFF, (t >> 24) & 0xFF]
+            )
         result = self._call(self._sync_write.txPacket)
         if result != dxl.COMM_SUCCESS:
-            raise DriverFault(f"goal position sync write failed on {self.params.port}: {self._ph.getTxRxResult(result)}")
+            raise DriverFaultError(
+                f"goal position sync write failed on {self.params.port}: {self._ph.getTxRxResult(result)}"
+            )
 
     def _diagnose(self, what: str, result: int) -> str:
         """Say which servos stop answering after a failed group read (pings each one)."""

@@ -66,7 +66,9 @@ def sample_reachable_targets(
     while len(out) < n:
         attempts += 1
         if attempts > 200 * max(n, 1):
-            raise RuntimeError(f"found only {len(out)} reachable targets in {attempts} draws; is the surface in reach?")
+            raise RuntimeError(
+                f"found only {len(out)} reachable targets in {attempts} draws; is the surface in reach?"
+            )
         aim = (rng.uniform(0.1, 0.9) * w_mm, rng.uniform(0.1, 0.9) * h_mm)
         p_h, quat = nominal_handle_pose(surface, aim)
         tilt = Rotation.from_rotvec(rng.normal(size=3) / np.sqrt(3) * np.deg2rad(tilt_deg))
@@ -93,7 +95,12 @@ def sample_reachable_targets(
             source="bench",
         )
         goal = MotionGoal.make(
-            t=float(len(out)), mode="bench", kind="target", target_mm=(x_mm, y_mm), reason="threshold", seq=len(out)
+            t=float(len(out)),
+            mode="bench",
+            kind="target",
+            target_mm=(x_mm, y_mm),
+            reason="threshold",
+            seq=len(out),
         )
         out.append(ReachableTarget(goal=goal, handle=handle, q_witness=q))
     return out

@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import Field
 
-from gazeintent.plugins.actuators.driver_safety import DriverFault, GuardedDriver, SafetyParams
+from gazeintent.plugins.actuators.driver_safety import DriverFaultError, GuardedDriver, SafetyParams
 from gazeintent.roles import JointSpec, PluginContext, PluginParams
 
 __all__ = ["MockDriver"]
@@ -56,7 +56,8 @@ class MockDriver(GuardedDriver):
     def _configure(self, joints: tuple[JointSpec, ...]) -> None:
         if self.params.initial_rad is not None and len(self.params.initial_rad) != len(joints):
             raise ValueError(
-                f"mock driver: initial_rad has {len(self.params.initial_rad)} angles for {len(joints)} joints "
+                f"mock driver: initial_rad has {len(self.params.initial_rad)} angles "
+                f"for {len(joints)} joints "
                 f"{[j.name for j in joints]}; give one per joint or leave it out"
             )
 
@@ -69,7 +70,7 @@ class MockDriver(GuardedDriver):
 
     def _hw_connect(self) -> FloatArray:
         if self.fail_link:
-            raise DriverFault("mock link is down (fail_link set)")
+            raise DriverFaultError("mock link is down (fail_link set)")
         if self.present.size == 0:
             gov = self.governor
             start = self.params.initial_rad
@@ -86,7 +87,7 @@ class MockDriver(GuardedDriver):
 
     def _hw_exchange(self, goal: FloatArray) -> FloatArray:
         if self.fail_link:
-            raise DriverFault("mock link is down (fail_link set)")
+            raise DriverFaultError("mock link is down (fail_link set)")
         self._advance(goal)
         self.sent_goals.append(np.array(goal, dtype=float))
         self._goal = np.array(goal, dtype=float)
@@ -94,7 +95,7 @@ class MockDriver(GuardedDriver):
 
     def _hw_read(self) -> FloatArray:
         if self.fail_link:
-            raise DriverFault("mock link is down (fail_link set)")
+            raise DriverFaultError("mock link is down (fail_link set)")
         self._advance(None)
         return self.present.copy()
 

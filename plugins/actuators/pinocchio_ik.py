@@ -121,7 +121,9 @@ class PinocchioKinematics(Kinematics):
         model = pin.buildModelFromXML(self.description.urdf_xml)
         tip = model.frames[model.getFrameId(self.description.tip_frame)]
         placement = tip.placement * pin.SE3(_axis_rotation(self.description.tip_axis), np.zeros(3))
-        self._fid = model.addFrame(pin.Frame(POINTING_FRAME, tip.parentJoint, placement, pin.FrameType.OP_FRAME))
+        self._fid = model.addFrame(
+            pin.Frame(POINTING_FRAME, tip.parentJoint, placement, pin.FrameType.OP_FRAME)
+        )
         self._model = model
         self._data = model.createData()
         self._lo = self.description.lower_rad
@@ -143,6 +145,7 @@ class PinocchioKinematics(Kinematics):
         self._surface_origin = np.asarray(self._surface.origin_m, dtype=float)
         self.solves = 0
         self.unreachable = 0
+        self._last_unreachable: tuple[str | None, tuple[float, float] | None] | None = None
 
     # -- the Kinematics role ------------------------------------------------------------------
 
@@ -168,15 +171,37 @@ class PinocchioKinematics(Kinematics):
         target_h = self.target_in_handle(goal, handle)
         if target_h is None:
             self.unreachable += 1
-            self.context.log.warning(
-                "kinematics: goal %s has a non-finite target %s; holding the last pose", goal.object, goal.target_mm
-            )
+            key = (goal.object, goal.target_mm)
+            if key != self._last_unreachable:  # once per goal, not at every control tick
+                self.context.log.warning(
+                    "kinematics: goal %s has a non-finite target %s mm; holding the last pose. "
+                    "The behaviour sent it: check its candidate positions",
+                    goal.object,
+                    goal.target_mm,
+                )
+            self._last_unreachable = key
             return IKSolution(q=q0, reachable=False, error=math.inf, iterations=0)
         q_star, err, iters = self.solve_target(target_h, q0)
         tol = self.params.tolerance_rad if self.params.mode == "pointing" else self.params.tolerance_m
         reachable = err <= tol
         if not reachable:
             self.unreachable += 1
+            key = (goal.object, goal.target_mm)
+            if key != self._last_unreachable:  # once per goal, not at every control tick
+                unit = "rad pointing" if self.params.mode == "pointing" else "m position"
+                self.context.log.warning(
+                    "kinematics: target %s mm (object %s) is out of reach of the robot (%s) from the handle "
+                    "pose; holding the closest feasible pose, %.4f %s error. Move the handle closer or check "
+                    "the [surface] calibration",
+                    goal.target_mm,
+                    goal.object,
+                    self.description.urdf_path.name,
+                    err,
+                    unit,
+                )
+            self._last_unreachable = key
+        else:
+            self._last_unreachable = None
         q_out = self._rate_limit(q0, q_star)
         if q_out is not q_star:
             err = self.error(target_h, q_out)
@@ -361,10 +386,12 @@ class PinocchioKinematics(Kinematics):
         q = np.asarray(q_prev, dtype=float)
         if q.shape != self._lo.shape or not np.all(np.isfinite(q)):
             self.context.log.warning(
-                "kinematics: q_prev %s is not %d finite angles; starting from the crouch", q.tolist(), self._lo.size
+                "kinematics: q_prev %s is not %d finite angles; starting from the crouch",
+                q.tolist(),
+                self._lo.size,
             )
             return self._crouch.copy()
-        return np.clip(q, self._lo, self._hi)
+        return np.asarray(np.clip(q, self._lo, self._hi), dtype=float)
 
     def _rate_limit(self, q_from: FloatArray, q_to: FloatArray) -> FloatArray:
         if not self.params.limit_velocity:

@@ -11,12 +11,16 @@ from dataclasses import dataclass
 
 __all__ = [
     "ADDR",
+    "BUS_WATCHDOG_TRIPPED",
+    "BUS_WATCHDOG_UNIT_MS",
     "HARDWARE_ERROR_BITS",
     "OPERATING_MODE_POSITION",
+    "STATUS_BLOCK",
     "TICKS_PER_TURN",
     "TICK_ZERO",
     "JointMapping",
     "describe_hardware_error",
+    "signed32",
 ]
 
 #: register name → (address, size in bytes)

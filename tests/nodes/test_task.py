@@ -50,6 +50,7 @@ def test_late_joiner_gets_the_layout_and_events_change_it(task: tuple[TaskNode, 
 
 def test_garbage_on_task_event_is_counted(task: tuple[TaskNode, Bus]) -> None:
     node, probe = task
-    probe.session.put(TASK_EVENT.full_key(probe.namespace), b"pick s01 please")
-    assert wait_for(lambda: node.bus.invalid.get("task/event", 0) == 1)
+    key = TASK_EVENT.full_key(probe.namespace)
+    # repeat until the peers' link is up and the first one arrives
+    assert wait_for(lambda: (probe.session.put(key, b"pick s01 please"), node.bus.invalid.get("task/event", 0) >= 1)[-1])
     assert node.running and node.errors == 0

@@ -64,7 +64,13 @@ def test_own_urdf_with_sidecar(tmp_path: Path) -> None:
     urdf = tmp_path / "mine.urdf"
     urdf.write_text(TWO_JOINTS.format(kind="revolute"))
     (tmp_path / "mine.json").write_text(
-        json.dumps({"format": "gazeintent.robot/1", "tip_frame": "end", "configurations": {"crouch": {"a": 0.2, "b": -0.1}}})
+        json.dumps(
+            {
+                "format": "gazeintent.robot/1",
+                "tip_frame": "end",
+                "configurations": {"crouch": {"a": 0.2, "b": -0.1}},
+            }
+        )
     )
     robot = load_description(urdf)
     assert robot.names == ("a", "b")

@@ -47,7 +47,9 @@ STATUS = 0x55
 
 PING, READ, WRITE, REBOOT, SYNC_READ, SYNC_WRITE = 0x01, 0x02, 0x03, 0x08, 0x82, 0x83
 
-ERR_RESULT_FAIL, ERR_INSTRUCTION, ERR_CRC, ERR_DATA_RANGE, ERR_DATA_LENGTH, ERR_DATA_LIMIT, ERR_ACCESS = range(1, 8)
+ERR_RESULT_FAIL, ERR_INSTRUCTION, ERR_CRC, ERR_DATA_RANGE, ERR_DATA_LENGTH, ERR_DATA_LIMIT, ERR_ACCESS = (
+    range(1, 8)
+)
 ALERT = 0x80
 
 # XM430 control table addresses used here
@@ -247,6 +249,8 @@ class DxlBus:
     :param ids: the servos' IDs.
     :param start_ticks: each servo's starting Present Position (default 2048 each).
     :param speed_rad_s: how fast the servos move to their goals.
+    :param stale_goal_ticks: a Goal Position left over from an earlier session (default: the start position).
+    :param start_torque_on: the servos start with torque on (as a crashed earlier session leaves them).
     :param directory: where the device symlink is made (default: a new temporary folder).
     """
 
@@ -256,12 +260,19 @@ class DxlBus:
         *,
         start_ticks: tuple[int, ...] | None = None,
         speed_rad_s: float = 6.0,
+        stale_goal_ticks: int | None = None,
+        start_torque_on: bool = False,
         directory: Path | None = None,
     ) -> None:
         ticks = start_ticks or (2048,) * len(ids)
         self.servos: dict[int, EmulatedServo] = {
-            i: EmulatedServo(i, position_ticks=t, speed_rad_s=speed_rad_s) for i, t in zip(ids, ticks, strict=True)
+            i: EmulatedServo(i, position_ticks=t, speed_rad_s=speed_rad_s)
+            for i, t in zip(ids, ticks, strict=True)
         }
+        for s in self.servos.values():
+            if stale_goal_ticks is not None:
+                s._set(GOAL_POSITION, 4, stale_goal_ticks)
+            s.table[TORQUE_ENABLE] = int(start_torque_on)
         self._dir = Path(directory) if directory else Path(tempfile.mkdtemp(prefix="dxl-emu-"))
         self.path = self._dir / "ttyDXL0"
         self.lock = threading.Lock()
@@ -419,10 +430,7 @@ class DxlBus:
         instruction, params = payload[0], payload[1:]
         self.instructions.append(instruction)
         listening = [s for s in self.servos.values() if s.answering]
-        if target == BROADCAST:
-            addressed = listening
-        else:
-            addressed = [s for s in listening if s.servo_id == target]
+        addressed = listening if target == BROADCAST else [s for s in listening if s.servo_id == target]
         if crc16(raw[:-2]) != crc:
             self.crc_errors += 1
             return b"".join(self._reply(s, ERR_CRC) for s in addressed) if target != BROADCAST else b""
@@ -448,18 +456,18 @@ class DxlBus:
             addr, length = int.from_bytes(params[0:2], "little"), int.from_bytes(params[2:4], "little")
             out = bytearray()
             for servo_id in params[4:]:
-                s = self.servos.get(servo_id)
-                if s is not None and s.answering:
-                    s.heard(now)
-                    out.extend(self._reply(s, *s.read(addr, length)))
+                member = self.servos.get(servo_id)
+                if member is not None and member.answering:
+                    member.heard(now)
+                    out.extend(self._reply(member, *member.read(addr, length)))
             return bytes(out)
         if instruction == SYNC_WRITE and target == BROADCAST:
             addr, length = int.from_bytes(params[0:2], "little"), int.from_bytes(params[2:4], "little")
             body = params[4:]
             for k in range(0, len(body) - length, length + 1):
-                s = self.servos.get(body[k])
-                if s is not None and s.answering:
-                    s.heard(now)
-                    s.write(addr, bytes(body[k + 1 : k + 1 + length]), now)
+                member = self.servos.get(body[k])
+                if member is not None and member.answering:
+                    member.heard(now)
+                    member.write(addr, bytes(body[k + 1 : k + 1 + length]), now)
             return b""
         return b"".join(self._reply(s, ERR_INSTRUCTION) for s in addressed) if target != BROADCAST else b""

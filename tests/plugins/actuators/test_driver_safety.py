@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import os
 import signal
+import time
 from types import FrameType
 from typing import Any
 
@@ -102,7 +103,7 @@ def test_no_rearm_when_disabled_or_after_close() -> None:
 
 
 def mock(**params: Any) -> tuple[MockDriver, FakeClock]:
-    base: dict[str, Any] = {"tick_thread": False, "handle_signals": False}
+    base: dict[str, Any] = {"tick_thread": False, "handle_signals": False, "crouch_on_close": False}
     base.update(params)
     drv = MockDriver(MockDriver.Params(**base), PluginContext(node="actuator"))
     clock = FakeClock()
@@ -163,3 +164,48 @@ def test_sigint_turns_torque_off_then_raises_keyboard_interrupt() -> None:
     assert not drv.torque_enabled
     drv.close()
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_refused_commands_are_logged_and_leave_the_last_one(caplog: pytest.LogCaptureFixture) -> None:
+    drv, _ = mock()
+    joints, crouch = robot_joints()
+    drv.open(joints, crouch)
+    with caplog.at_level(logging.WARNING):
+        drv.write(np.full(6, np.nan))
+        drv.write(np.zeros(3))
+    assert caplog.text.count("refused command") == 2
+    np.testing.assert_allclose(drv.governor.target, crouch)
+    drv.close()
+    with pytest.raises(ValueError, match="crouch has shape"):
+        mock()[0].open(joints, crouch[:3])
+
+
+def test_signal_can_crouch_first_when_the_process_lives_on() -> None:
+    seen: list[int] = []
+
+    def previous(signum: int, frame: FrameType | None) -> None:
+        seen.append(signum)
+
+    old = signal.signal(signal.SIGTERM, previous)
+    try:
+        drv = MockDriver(
+            MockDriver.Params(signal_action="crouch_then_off", rate_hz=200.0, time_constant_s=0.01),
+            PluginContext(node="actuator"),
+        )
+        joints, crouch = robot_joints()
+        drv.open(joints, crouch)
+        away = crouch + 0.15
+        for _ in range(40):
+            drv.write(away)
+            time.sleep(0.005)
+        os.kill(os.getpid(), signal.SIGTERM)
+        assert seen == [signal.SIGTERM]
+        deadline = time.monotonic() + 10.0
+        while drv.read().torque_on and time.monotonic() < deadline:
+            drv.write(away)  # commands no longer cancel the crouch
+            time.sleep(0.005)
+        assert not drv.torque_enabled
+        np.testing.assert_allclose(drv.present, crouch, atol=0.03)
+        drv.close()
+    finally:
+        signal.signal(signal.SIGTERM, old)

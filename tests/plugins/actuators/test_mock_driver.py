@@ -15,7 +15,7 @@ from gazeintent.roles import PluginContext
 
 
 def mock(**params: Any) -> tuple[MockDriver, FakeClock]:
-    base: dict[str, Any] = {"tick_thread": False, "handle_signals": False}
+    base: dict[str, Any] = {"tick_thread": False, "handle_signals": False, "crouch_on_close": False}
     base.update(params)
     drv = MockDriver(MockDriver.Params(**base), PluginContext(node="actuator"))
     clock = FakeClock()
@@ -35,14 +35,14 @@ def test_open_holds_the_start_pose_with_torque_on() -> None:
 
 
 def test_first_order_response_and_recorded_commands() -> None:
-    drv, clock = mock(time_constant_s=0.1, max_velocity_rad_s=1000.0, initial_rad=(0.0,) * 6)
+    drv, clock = mock(time_constant_s=0.1, initial_rad=(0.0,) * 6)
     joints, _ = robot_joints()
     drv.open(joints, np.zeros(6))
-    target = np.array([0.5, 0.0, 0.0, 0.0, 0.0, 0.0])
+    target = np.array([0.04, 0.0, 0.0, 0.0, 0.0, 0.0])  # within one tick at the URDF speed limit
     drv.write(target)  # the goal is sent at this tick
     clock.advance(0.1)  # one time constant later
     drv.write(target)
-    assert drv.read().q[0] == pytest.approx(0.5 * (1 - math.exp(-1)), rel=1e-9)
+    assert drv.read().q[0] == pytest.approx(0.04 * (1 - math.exp(-1)), rel=1e-9)
     assert len(drv.commands) == 2
     np.testing.assert_allclose(drv.commands[-1][1], target)
     drv.close()
@@ -85,7 +85,9 @@ def test_watchdog_crouches_then_torque_off_and_a_command_rearms() -> None:
     clock.advance(0.01)
     drv.write(away)
     assert drv.read().torque_on
-    np.testing.assert_allclose(drv.sent_goals[-1], drv.read().q, atol=1e-12)  # re-armed at the present position
+    np.testing.assert_allclose(
+        drv.sent_goals[-1], drv.read().q, atol=1e-12
+    )  # re-armed at the present position
     drv.close()
 
 
@@ -122,7 +124,7 @@ def test_own_tick_thread_runs_the_watchdog_in_real_time() -> None:
     while drv.read().torque_on and time.monotonic() < deadline:
         time.sleep(0.01)
     assert not drv.read().torque_on
-    assert drv.stats()["driver_ticks"] > 0
+    assert int(drv.stats()["driver_ticks"]) > 0
     drv.close()
 
 
@@ -131,3 +133,19 @@ def test_wrong_initial_pose_length_is_refused() -> None:
     joints, crouch = robot_joints()
     with pytest.raises(ValueError, match="initial_rad has 2 angles for 6 joints"):
         drv.open(joints, crouch)
+
+
+def test_close_goes_to_the_crouch_before_torque_off() -> None:
+    drv = MockDriver(
+        MockDriver.Params(tick_thread=False, handle_signals=False, time_constant_s=0.005),
+        PluginContext(node="actuator"),
+    )
+    joints, crouch = robot_joints()
+    drv.open(joints, crouch)
+    away = crouch + 0.2
+    for _ in range(60):
+        drv.write(away)
+        time.sleep(0.002)
+    drv.close()
+    assert not drv.torque_enabled
+    np.testing.assert_allclose(drv.present, crouch, atol=0.03)

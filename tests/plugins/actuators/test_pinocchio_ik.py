@@ -23,7 +23,9 @@ SURFACE = SurfacePose()
 
 
 def make(**params: Any) -> PinocchioKinematics:
-    return PinocchioKinematics(PinocchioKinematics.Params(**params), PluginContext(node="actuator", surface=SURFACE))
+    return PinocchioKinematics(
+        PinocchioKinematics.Params(**params), PluginContext(node="actuator", surface=SURFACE)
+    )
 
 
 def goal(x_mm: float, y_mm: float) -> MotionGoal:
@@ -60,7 +62,7 @@ def within_limits(kin: PinocchioKinematics, q: np.ndarray) -> bool:
 
 def test_joints_and_crouch_come_from_the_robot_description() -> None:
     kin = make()
-    assert [j.name for j in kin.joints][0] == "base_yaw" and len(kin.joints) == 6
+    assert next(j.name for j in kin.joints) == "base_yaw" and len(kin.joints) == 6
     np.testing.assert_allclose(kin.crouch(), kin.description.crouch)
 
 
@@ -80,9 +82,7 @@ def test_warm_started_stream_converges_within_one_mrad() -> None:
 def test_cold_solves_from_the_crouch_converge() -> None:
     kin = make(limit_velocity=False, restarts=0)  # the crouch start alone, no restarts
     targets = sample_reachable_targets(kin, 300, seed=12)
-    ok = sum(
-        kin.solve(tg.goal, tg.handle, kin.crouch()).error < 1e-3 for tg in targets
-    )
+    ok = sum(kin.solve(tg.goal, tg.handle, kin.crouch()).error < 1e-3 for tg in targets)
     assert ok / len(targets) >= 0.99
 
 
@@ -96,7 +96,9 @@ def test_no_handle_pose_uses_the_nominal_pose_over_the_centre() -> None:
 
 def narrow_robot(tmp_path: Path) -> PinocchioKinematics:
     """The shipped robot with every joint limited to ±0.2 rad (a user URDF, loaded by path)."""
-    xml = re.sub(r'lower="[-0-9.]+" upper="[-0-9.]+"', 'lower="-0.2" upper="0.2"', default_urdf_path().read_text())
+    xml = re.sub(
+        r'lower="[-0-9.]+" upper="[-0-9.]+"', 'lower="-0.2" upper="0.2"', default_urdf_path().read_text()
+    )
     urdf = tmp_path / "narrow.urdf"
     urdf.write_text(xml)
     return make(urdf_path=urdf, tip_frame="tip", crouch_rad=(0.0,) * 6, limit_velocity=False)
@@ -120,7 +122,9 @@ def test_unreachable_target_gives_closest_feasible_pose_within_limits(tmp_path: 
 
 def test_malformed_inputs_never_raise() -> None:
     kin = make()
-    nan_goal = MotionGoal.make(t=0.0, mode="follow", kind="target", target_mm=(math.nan, 1.0), reason="threshold")
+    nan_goal = MotionGoal.make(
+        t=0.0, mode="follow", kind="target", target_mm=(math.nan, 1.0), reason="threshold"
+    )
     outside = kin.description.upper_rad + 1.0
     sol = kin.solve(nan_goal, None, outside)
     assert not sol.reachable and within_limits(kin, sol.q)
@@ -169,3 +173,15 @@ def test_position_mode_puts_the_tip_on_the_target() -> None:
 def test_params_forbid_unknown_keys() -> None:
     with pytest.raises(ValidationError):
         PinocchioKinematics.Params(**{"tolerance": 1e-3})
+
+
+def test_unreachable_target_is_logged_once_per_goal(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    kin = narrow_robot(tmp_path)
+    g = goal(20.0, 20.0)
+    q = kin.crouch()
+    with caplog.at_level("WARNING", logger="gazeintent"):
+        for _ in range(5):
+            q = kin.solve(g, None, q).q
+    messages = [r.getMessage() for r in caplog.records if "out of reach" in r.getMessage()]
+    assert len(messages) == 1 and "narrow.urdf" in messages[0] and "closest feasible" in messages[0]
+    assert kin.stats()["ik_unreachable"] == 5

@@ -37,7 +37,7 @@ def _stop(thread: threading.Thread, stop: threading.Event) -> None:
 
 def test_registered_as_sim() -> None:
     sources = gazeintent_gaze_sources()
-    assert sources == {"sim": SimulatedParticipant} and issubclass(sources["sim"], GazeSource)
+    assert sources["sim"] is SimulatedParticipant and issubclass(sources["sim"], GazeSource)
 
 
 def test_params_take_the_simulators_and_the_live_runs() -> None:

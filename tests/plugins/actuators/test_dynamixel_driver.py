@@ -1,0 +1,392 @@
+"""The dynamixel driver, on the unmodified dynamixel_sdk, against emulated XM430 servos on a pty."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+import pytest
+from actuator_helpers import FakeClock, robot_joints
+from dxl_emulator import (
+    BUS_WATCHDOG,
+    GOAL_POSITION,
+    MAX_POSITION_LIMIT,
+    MIN_POSITION_LIMIT,
+    OPERATING_MODE,
+    TORQUE_ENABLE,
+    DxlBus,
+)
+from pydantic import ValidationError
+
+from gazeintent.plugins.actuators.dynamixel_driver import DynamixelDriver
+from gazeintent.plugins.actuators.xm430 import JointMapping
+from gazeintent.roles import PluginContext
+
+IDS = (1, 2, 3, 4, 5, 6)
+
+
+@pytest.fixture
+def bus() -> Iterator[DxlBus]:
+    with DxlBus(IDS) as b:
+        yield b
+
+
+def driver(bus: DxlBus, *, fake_clock: bool = True, **params: Any) -> tuple[DynamixelDriver, FakeClock]:
+    base: dict[str, Any] = {
+        "port": str(bus.path),
+        "tick_thread": False,
+        "handle_signals": False,
+        "crouch_on_close": False,
+        "poll_every": 1,
+        # long enough that a machine stall between hand-driven ticks does not trip the servos' own watchdog
+        "bus_watchdog_ms": 2000,
+    }
+    base.update(params)
+    drv = DynamixelDriver(DynamixelDriver.Params(**base), PluginContext(node="actuator"))
+    clock = FakeClock()
+    if fake_clock:
+        drv.clock = clock
+    return drv, clock
+
+
+def ticks_to_rad(ticks: int) -> float:
+    return JointMapping(servo_id=1).to_rad(ticks)
+
+
+def tick_until(
+    drv: DynamixelDriver, clock: FakeClock, q: np.ndarray, predicate: Any, ticks: int = 10
+) -> bool:
+    """Write ``q`` tick by tick until ``predicate()`` holds (a stalled machine may fail a single tick)."""
+    for _ in range(ticks):
+        clock.advance(0.01)
+        drv.write(q)
+        if predicate():
+            return True
+    return False
+
+
+def wait_for(predicate: Any, timeout_s: float = 10.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.01)
+    return bool(predicate())
+
+
+def test_full_session_start_500_ticks_watchdog_trip_shutdown(bus: DxlBus) -> None:
+    joints, crouch = robot_joints()
+    drv, _ = driver(
+        bus,
+        fake_clock=False,
+        tick_thread=True,
+        rate_hz=250.0,
+        watchdog_s=0.15,
+        poll_every=10,
+        bus_watchdog_ms=500,
+    )
+    state = drv.open(joints, crouch)
+    assert state.ok and state.torque_on, state.faults
+    assert all(s.torque_on for s in bus.servos.values())
+    # a smooth command stream, written like the actuator node does, until the driver has ticked 500 times
+    k = 0
+    while drv.ticks < 500:
+        k += 1
+        q = crouch * 0.5 + 0.3 * np.sin(0.01 * k)
+        drv.write(q)
+        time.sleep(0.004)
+        assert k < 20_000, "the driver's tick thread does not advance"
+    state = drv.read()
+    assert state.ok and state.torque_on, state.faults
+    for m_id, qi in zip(IDS, state.q, strict=True):
+        assert bus.servo(m_id).torque_on
+        assert abs(ticks_to_rad(bus.servo(m_id).present_ticks) - qi) < 0.05
+    # the commands stop: watchdog → crouch → torque off
+    assert wait_for(lambda: not drv.read().torque_on)
+    state = drv.read()
+    assert any("watchdog" in f for f in state.faults)
+    assert not any(s.torque_on for s in bus.servos.values())
+    present = np.array([ticks_to_rad(bus.servo(i).present_ticks) for i in IDS])
+    np.testing.assert_allclose(present, crouch, atol=0.03)
+    drv.close()
+    drv.close()
+    assert not any(s.torque_on for s in bus.servos.values())
+    assert drv.stats()["driver_watchdog_trips"] == 1
+
+
+def test_goal_is_set_to_the_present_position_before_torque_enable() -> None:
+    with DxlBus(IDS, start_ticks=(2300, 1900, 2048, 2500, 1700, 2100), stale_goal_ticks=1024) as bus:
+        joints, crouch = robot_joints()
+        drv, _ = driver(bus)
+        drv.open(joints, crouch)
+        for servo in bus.servos.values():
+            with bus.lock:
+                writes = list(servo.writes)
+            enable = next(k for k, (_, a, v) in enumerate(writes) if a == TORQUE_ENABLE and v == 1)
+            assert any(a == GOAL_POSITION for _, a, _ in writes[:enable])
+            assert abs(servo.goal_ticks - servo.position_ticks) <= 1  # the goal held where the servo stood
+            assert servo.torque_on
+        drv.close()
+
+
+def test_position_limits_written_to_eeprom_with_torque_off() -> None:
+    with DxlBus(IDS, start_torque_on=True) as bus:
+        joints, crouch = robot_joints()
+        drv, _ = driver(bus)
+        state = drv.open(joints, crouch)
+        assert state.ok, state.faults
+        for servo_id, joint in zip(IDS, joints, strict=True):
+            servo = bus.servo(servo_id)
+            lo, hi = JointMapping(servo_id=servo_id).limits_ticks(joint.lower_rad, joint.upper_rad)
+            assert servo.get(MIN_POSITION_LIMIT, 4) == lo and servo.get(MAX_POSITION_LIMIT, 4) == hi
+            assert servo.get(OPERATING_MODE, 1) == 3
+            with bus.lock:
+                writes = list(servo.writes)
+            first_limit = next(k for k, (_, a, _) in enumerate(writes) if a == MIN_POSITION_LIMIT)
+            assert any(a == TORQUE_ENABLE and v == 0 for _, a, v in writes[:first_limit])
+        drv.close()
+
+
+def test_goals_are_clamped_to_the_limits_and_velocity_limited_per_tick(bus: DxlBus) -> None:
+    joints, crouch = robot_joints()
+    drv, clock = driver(bus, max_velocity_rad_s=3.0, rate_hz=100.0)
+    drv.open(joints, crouch)
+    upper = np.array([j.upper_rad for j in joints])
+    goals = []
+    for _ in range(150):
+        clock.advance(0.01)
+        drv.write(upper + 0.5)
+        goals.append([bus.servo(i).goal_ticks for i in IDS])
+    g = np.array(goals)
+    step_ticks = 3.0 / 100.0 * 4096 / (2 * np.pi)
+    assert np.abs(np.diff(g, axis=0)).max() <= step_ticks + 1
+    limit_ticks = [JointMapping(servo_id=i).to_ticks(u) for i, u in zip(IDS, upper, strict=True)]
+    assert np.all(g <= np.array(limit_ticks))
+    np.testing.assert_array_equal(g[-1], limit_ticks)
+    drv.close()
+
+
+def test_bus_watchdog_is_set_as_the_hardware_backstop_and_reported(bus: DxlBus) -> None:
+    joints, crouch = robot_joints()
+    drv, clock = driver(bus, bus_watchdog_ms=60)
+    drv.open(joints, crouch)
+    assert all(s.table[BUS_WATCHDOG] == 3 for s in bus.servos.values())
+    # the host goes silent (no ticks at all): the servos stop by themselves
+    assert wait_for(lambda: all(s.watchdog_tripped for s in bus.servos.values()), timeout_s=5.0)
+    clock.advance(0.01)
+    drv.tick()
+    state = drv.read()
+    assert any("bus watchdog tripped" in f for f in state.faults) and not state.torque_on
+    assert not any(s.torque_on for s in bus.servos.values())
+    # the host is back: a command re-arms from the present position and the servos take goals again
+    target = crouch + 0.1
+
+    def following() -> bool:
+        state = drv.read()
+        return state.ok and state.torque_on and abs(ticks_to_rad(bus.servo(1).goal_ticks) - target[0]) < 0.01
+
+    assert tick_until(drv, clock, target, following)
+    assert all(s.torque_on and not s.watchdog_tripped for s in bus.servos.values())
+    drv.close()
+
+
+def test_hardware_error_is_polled_reported_and_torque_goes_off(bus: DxlBus) -> None:
+    joints, crouch = robot_joints()
+    drv, clock = driver(bus)
+    drv.open(joints, crouch)
+    bus.inject_hardware_error(3, 0x20)
+    clock.advance(0.01)
+    drv.write(crouch)
+    state = drv.read()
+    assert not state.ok and not state.torque_on
+    assert any("servo 3 (elbow_pitch)" in f and "overload" in f for f in state.faults), state.faults
+    assert not any(s.torque_on for s in bus.servos.values())
+    for _ in range(20):  # latched: further commands do not toggle torque back on
+        clock.advance(0.01)
+        drv.write(crouch)
+        assert not any(s.torque_on for s in bus.servos.values())
+    assert any("overload" in f for f in drv.read().faults)
+    drv.close()
+
+
+def test_servo_that_stops_answering_is_reported_torque_off_and_retried(bus: DxlBus) -> None:
+    joints, crouch = robot_joints()
+    drv, clock = driver(bus, max_failed_ticks=3, retry_s=0.2)
+    drv.open(joints, crouch)
+    bus.servo(4).answering = False
+    clock.advance(0.01)
+    drv.write(crouch)
+    state = drv.read()
+    assert not state.ok
+    assert any("servo 4 (forearm_roll)" in f and "not answering" in f for f in state.faults), state.faults
+    for _ in range(2):
+        clock.advance(0.01)
+        drv.write(crouch)
+    state = drv.read()
+    assert not state.torque_on
+    assert not any(bus.servo(i).torque_on for i in IDS if i != 4)  # no servo left holding a stale goal
+    clock.advance(0.3)
+    drv.write(crouch)  # reconnect attempt: servo 4 still silent
+    assert any("servo 4 (forearm_roll)" in f for f in drv.read().faults)
+    bus.servo(4).answering = True
+    clock.advance(0.3)
+    drv.write(crouch)  # reconnects, torque still off
+    assert drv.read().ok and not drv.read().torque_on
+    # the next commands re-arm
+    assert tick_until(drv, clock, crouch, lambda: drv.read().torque_on and drv.read().ok)
+    assert all(s.torque_on for s in bus.servos.values())
+    assert drv.stats()["driver_reconnects"] == 1
+    drv.close()
+
+
+def test_corrupted_reply_is_a_transient_fault(bus: DxlBus) -> None:
+    joints, crouch = robot_joints()
+    drv, clock = driver(bus, max_failed_ticks=3)
+    drv.open(joints, crouch)
+    bus.corrupt_replies(1)
+    clock.advance(0.01)
+    drv.write(crouch)
+    state = drv.read()
+    assert not state.ok and any("corrupt" in f.lower() or "incorrect" in f.lower() for f in state.faults), (
+        state.faults
+    )
+    assert state.torque_on
+    assert tick_until(drv, clock, crouch, lambda: drv.read().ok)
+    state = drv.read()
+    assert state.ok and state.torque_on and state.faults == ()
+    assert drv.stats()["driver_reconnects"] == 0  # a transient: the link was never dropped
+    drv.close()
+
+
+def test_port_closed_mid_run_is_reported_and_the_driver_reconnects(
+    bus: DxlBus, caplog: pytest.LogCaptureFixture
+) -> None:
+    joints, crouch = robot_joints()
+    drv, clock = driver(bus, max_failed_ticks=2, retry_s=0.2)
+    drv.open(joints, crouch)
+    bus.unplug()
+    with caplog.at_level("WARNING", logger="gazeintent"):
+        for _ in range(3):
+            clock.advance(0.01)
+            drv.write(crouch)  # never raises
+    assert "link lost" in caplog.text and str(bus.path) in caplog.text
+    state = drv.read()
+    assert not state.ok and not state.torque_on
+    assert any(str(bus.path) in f for f in state.faults), state.faults
+    # meanwhile the servos, cut off from the host, stop on their bus watchdog
+    assert wait_for(lambda: all(s.watchdog_tripped for s in bus.servos.values()), timeout_s=5.0)
+    clock.advance(0.3)
+    drv.write(crouch)
+    assert any("cannot open" in f for f in drv.read().faults)
+    bus.replug()
+    clock.advance(0.3)
+    drv.write(crouch)
+    assert tick_until(drv, clock, crouch, lambda: drv.read().ok and drv.read().torque_on)
+    state = drv.read()
+    assert state.ok and state.torque_on, state.faults
+    assert all(s.torque_on and not s.watchdog_tripped for s in bus.servos.values())
+    drv.close()
+    assert not any(s.torque_on for s in bus.servos.values())
+
+
+def test_sigint_turns_the_servos_torque_off(bus: DxlBus) -> None:
+    joints, crouch = robot_joints()
+    drv, _ = driver(bus, fake_clock=False, tick_thread=True, handle_signals=True)
+    drv.open(joints, crouch)
+    assert all(s.torque_on for s in bus.servos.values())
+    with pytest.raises(KeyboardInterrupt):
+        os.kill(os.getpid(), signal.SIGINT)
+    assert not any(s.torque_on for s in bus.servos.values())
+    drv.close()
+
+
+def test_sigterm_turns_the_servos_torque_off_then_runs_the_previous_handler(bus: DxlBus) -> None:
+    seen: list[int] = []
+    old = signal.signal(signal.SIGTERM, lambda signum, frame: seen.append(signum))
+    try:
+        joints, crouch = robot_joints()
+        drv, _ = driver(bus, fake_clock=False, tick_thread=True, handle_signals=True)
+        drv.open(joints, crouch)
+        assert all(s.torque_on for s in bus.servos.values())
+        os.kill(os.getpid(), signal.SIGTERM)
+        assert seen == [signal.SIGTERM]
+        assert not any(s.torque_on for s in bus.servos.values())
+        drv.close()
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def test_exception_in_the_driver_loop_turns_the_servos_torque_off(bus: DxlBus) -> None:
+    joints, crouch = robot_joints()
+    drv, clock = driver(bus)
+    drv.open(joints, crouch)
+
+    def broken(goal: np.ndarray) -> None:
+        raise RuntimeError("a bug in the driver")
+
+    drv._send_goals = broken  # type: ignore[method-assign]
+    clock.advance(0.01)
+    drv.write(crouch)
+    assert not any(s.torque_on for s in bus.servos.values())
+    assert any("a bug in the driver" in f for f in drv.read().faults)
+    clock.advance(0.01)
+    drv.write(crouch)  # latched off: no re-arm into the same bug
+    assert not drv.read().torque_on and drv.stats()["driver_loop_errors"] == 1
+    drv.close()
+
+
+def test_configuration_errors_are_clear(bus: DxlBus, tmp_path: Any) -> None:
+    joints, crouch = robot_joints()
+    drv, _ = driver(bus, ids=(1, 2, 3))
+    with pytest.raises(ValueError, match="ids has 3 entries for 6 joints"):
+        drv.open(joints, crouch)
+    with pytest.raises(ValidationError, match="baudrate"):
+        DynamixelDriver.Params(baudrate=12345)
+    with pytest.raises(ValidationError, match="directions"):
+        DynamixelDriver.Params(directions=(1, 2, 1, 1, 1, 1))
+    missing, _ = driver(bus, port=str(tmp_path / "ttyNone"))
+    state = missing.open(joints, crouch)
+    assert not state.ok and any("cannot open" in f and "actuator.params.port" in f for f in state.faults)
+    missing.close()
+
+
+def test_offsets_and_directions_map_joint_angles_to_ticks(bus: DxlBus) -> None:
+    joints, crouch = robot_joints()
+    drv, _ = driver(bus, offsets_rad=(0.5, 0, 0, 0, 0, 0), directions=(-1, 1, 1, 1, 1, 1))
+    state = drv.open(joints, crouch)
+    # servo 1 stands at 2048 ticks = servo angle 0 → joint angle (0 - 0.5) / -1 = 0.5 rad
+    assert state.q[0] == pytest.approx(0.5, abs=1e-3)
+    drv.close()
+
+
+def test_gazeintent_run_drives_the_emulated_servos(bus: DxlBus) -> None:
+    from typer.testing import CliRunner
+
+    from gazeintent.cli.main import app
+
+    args = [
+        "run",
+        "--duration",
+        "2",
+        "--json",
+        "--set",
+        'run.nodes=["gaze", "task", "behaviour", "actuator"]',
+        "--set",
+        "actuator.driver=dynamixel",
+        "--set",
+        f'actuator.params.port="{bus.path}"',
+    ]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert summary["commands"] > 50
+    assert summary["stats"]["actuator"]["driver_faults"] == 0
+    _, crouch = robot_joints()
+    present = np.array([ticks_to_rad(bus.servo(i).present_ticks) for i in IDS])
+    np.testing.assert_allclose(present, crouch, atol=0.03)  # no intent: the robot crouched
+    assert not any(s.torque_on for s in bus.servos.values())  # and the run left torque off
