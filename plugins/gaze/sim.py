@@ -103,19 +103,21 @@ class SimulatedParticipant(GazeSource):
         return self._done
 
     def stats(self) -> dict[str, float | int | str]:
-        """Counters for the run's summary; ``goal_matches_intention`` is 0.0 when no goal was a target."""
-        return {
+        """Counters for the run's summary; ``goal_matches_intention`` is absent while no goal was a target."""
+        counters: dict[str, float | int | str] = {
             "placed": self._placed,
             "rejects": self._rejects,
             "episodes": self._episodes,
             "samples": self._samples,
             "valid_fraction": self._valid / self._samples if self._samples else 0.0,
             "goal_ticks": self._goal_ticks,
-            "goal_matches_intention": self._goal_matches / self._goal_ticks if self._goal_ticks else 0.0,
             "adaptations": self._adaptations,
             "resyncs": self._resyncs,
             "preset": self.sp.preset,
         }
+        if self._goal_ticks:
+            counters["goal_matches_intention"] = self._goal_matches / self._goal_ticks
+        return counters
 
     # -- the run ------------------------------------------------------------------------------
 

@@ -1,0 +1,87 @@
+"""The default model: found in the data folder, or trained once from simulated sessions and cached.
+
+When a learned predictor's ``model`` is unset, it looks for
+``<data_dir>/models/<predictor>-<preset>-seed<seed>.skops``. If that file is missing (first run),
+it simulates the paper's data-collection study headless (16 participants × 3 trials, the ``lab``
+preset unless configured, a fixed seed), trains the predictor with the small fixed grid
+:data:`DEFAULT_GRID`, and caches the file, showing a progress bar on stderr. So ``gazeintent run``
+needs no manual step; ``gazeintent train`` makes a model with the full grid instead.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import sklearn
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+from gazeintent import paper
+from gazeintent.learning.model_file import IntentModel, ModelFileError, load_model, save_model
+from gazeintent.learning.training import HyperGrid, train_model
+from gazeintent.vap import VapParams
+
+__all__ = ["DEFAULT_GRID", "default_model_path", "ensure_default_model"]
+
+#: Small fixed grid for the first-run model (4 points, 2 inner folds) so it trains in well under
+#: a minute; ``gazeintent train`` uses the full :class:`HyperGrid` instead.
+DEFAULT_GRID = HyperGrid(C=(0.1, 1.0), gamma_factor=(0.25, 1.0), inner_folds=2)
+
+
+def default_model_path(data_dir: Path, predictor: str, preset: str, seed: int) -> Path:
+    """Where the cached default model of ``predictor`` lives."""
+    return Path(data_dir) / "models" / f"{predictor}-{preset}-seed{seed}.skops"
+
+
+def ensure_default_model(
+    predictor: str,
+    data_dir: Path,
+    *,
+    preset: str = "lab",
+    seed: int = 0,
+    participants: int = paper.N_PARTICIPANTS,
+    trials: int = paper.TRIALS_PER_PARTICIPANT,
+    log: logging.Logger | None = None,
+    show_progress: bool = True,
+) -> IntentModel:
+    """Load the cached default model, or simulate sessions, train, cache and return it."""
+    from gazeintent.sessions.simulated import simulated_sessions
+    from gazeintent.sim import SimParams
+
+    log = log or logging.getLogger("gazeintent")
+    path = default_model_path(data_dir, predictor, preset, seed)
+    if path.is_file():
+        try:
+            return load_model(path, predictor=predictor)
+        except ModelFileError as exc:
+            log.warning("cached default model unusable, training a new one: %s", exc)
+    log.info("no %s model in %s: training one from a simulated %s study (first run only)", predictor, path.parent,
+             preset)
+    console = Console(stderr=True)
+    with Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(), console=console, disable=not show_progress, transient=False,
+    ) as progress:
+        sim_task = progress.add_task(f"simulating {participants}×{trials} trials ({preset})", total=participants * trials)
+        sessions = simulated_sessions(
+            SimParams(preset=preset), participants=participants, trials=trials, seed=seed,  # type: ignore[arg-type]
+            advance=lambda: progress.advance(sim_task),
+        )
+        train_task = progress.add_task(f"training {predictor}", total=2)
+        model = train_model(
+            predictor, sessions, VapParams(), DEFAULT_GRID,
+            metadata={
+                "dataset": f"simulated: gazeintent.sim preset={preset} seed={seed} "
+                f"{participants} participants × {trials} trials",
+                "dataset_sha256": None,
+                "preset": preset,
+                "seed": seed,
+                "sklearn": sklearn.__version__,
+            },
+            progress=lambda _label: progress.advance(train_task, 0.0),
+        )
+        progress.update(train_task, completed=2)
+    save_model(model, path)
+    log.info("cached the default %s model at %s", predictor, path)
+    return model

@@ -1,0 +1,78 @@
+"""``gazeintent run`` end to end through the real CLI, in a subprocess, on the embedded default bus."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+GAZEINTENT = str(Path(sys.executable).parent / "gazeintent")
+
+
+def _run(*args: str, timeout_s: float = 240.0) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [GAZEINTENT, "run", *args], capture_output=True, text=True, timeout=timeout_s, env=os.environ.copy()
+    )
+
+
+def _summary(proc: subprocess.CompletedProcess[str]) -> dict[str, Any]:
+    assert proc.returncode == 0, proc.stderr
+    summary: dict[str, Any] = json.loads(proc.stdout)
+    return summary
+
+
+def test_run_for_a_duration_prints_the_summary() -> None:
+    summary = _summary(_run("--duration", "4", "--json", "--set", "predictor.plugin=dwell"))
+    assert summary["ended"] == "duration"
+    assert summary["plugins"] == {
+        "task": "block-copy",
+        "actuator": "pinocchio+mock",
+        "behaviour": "follow",
+        "predictor": "dwell",
+        "gaze": "sim",
+    }
+    for key in ("samples", "intents", "goals", "commands", "placed", "invalid", "goal_matches_intention"):
+        assert key in summary
+    assert summary["samples"] > 150  # 75 Hz for about 4 s
+    assert summary["intents"] > 100 and summary["goals"] >= 1 and summary["commands"] > 100
+    assert summary["invalid"] == {} and summary["refused_events"] == 0
+    assert all(count == 0 for count in summary["node_errors"].values())
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_stops_the_run_cleanly(signum: int) -> None:
+    proc = subprocess.Popen(
+        [GAZEINTENT, "run", "--json", "--set", "predictor.plugin=dwell"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(4.0)
+    proc.send_signal(signum)
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, err
+    summary = json.loads(out)
+    assert summary["ended"] == "stopped"
+    assert summary["commands"] > 0
+
+
+def test_unknown_plugin_and_bad_key_fail_with_a_message() -> None:
+    bad = _run("--set", "predictor.plugin=psychic", timeout_s=60)
+    assert bad.returncode == 2 and "available predictor plugins" in bad.stderr and "dwell" in bad.stderr
+    typo = _run("--set", "behaviour.params.treshold=0.4", timeout_s=60)
+    assert typo.returncode == 2 and "treshold: unknown key" in typo.stderr
+    wrong = _run("--set", "bus.mode=satellite", timeout_s=60)
+    assert wrong.returncode == 2 and "bus.mode" in wrong.stderr
+
+
+def test_the_default_run_uses_the_trained_stolzenwald_model() -> None:
+    summary = _summary(_run("--duration", "3", "--json"))
+    assert summary["plugins"]["predictor"] == "stolzenwald"
+    assert summary["intents"] > 50
