@@ -160,7 +160,9 @@ def resample(
     ticks = t0 + np.arange(n_ticks) / params.rate_hz
     idx = np.searchsorted(t_s, ticks + TICK_EPS_S, side="right") - 1
     age = ticks - t_s[idx]
-    ok = valid[idx] & (age <= params.hold_max_s + TICK_EPS_S) & np.isfinite(x_mm[idx]) & np.isfinite(y_mm[idx])
+    ok = (
+        valid[idx] & (age <= params.hold_max_s + TICK_EPS_S) & np.isfinite(x_mm[idx]) & np.isfinite(y_mm[idx])
+    )
     return ResampledGaze(t0, params.rate_hz, x_mm[idx], y_mm[idx], ok)
 
 
@@ -197,7 +199,9 @@ def end_ticks(gaze: ResampledGaze, t_end_s: FloatArray) -> IntArray:
     -------
     Integer tick indices, same shape as ``t_end_s``.
     """
-    return np.floor((np.asarray(t_end_s, dtype=float) - gaze.t0_s) * gaze.rate_hz + TICK_EPS_S).astype(np.int64)
+    return np.floor((np.asarray(t_end_s, dtype=float) - gaze.t0_s) * gaze.rate_hz + TICK_EPS_S).astype(
+        np.int64
+    )
 
 
 class ProfileWindows:

@@ -12,15 +12,27 @@ from gazeintent.vap import OnlineVap, VapParams, attention, end_ticks, profiles,
 
 
 def test_attention_is_the_papers_formula() -> None:
-    att = attention(np.array([0.0, 60.0]), np.array([0.0, 0.0]), np.array([True, True]),
-                    np.array([0.0]), np.array([0.0]), 60.0)
+    att = attention(
+        np.array([0.0, 60.0]),
+        np.array([0.0, 0.0]),
+        np.array([True, True]),
+        np.array([0.0]),
+        np.array([0.0]),
+        60.0,
+    )
     assert att[0, 0] == 1.0
     assert att[1, 0] == pytest.approx(math.exp(-0.5))
 
 
 def test_lost_samples_give_zero_attention() -> None:
-    att = attention(np.array([np.nan, 0.0]), np.array([np.nan, 0.0]), np.array([False, False]),
-                    np.array([0.0]), np.array([0.0]), 60.0)
+    att = attention(
+        np.array([np.nan, 0.0]),
+        np.array([np.nan, 0.0]),
+        np.array([False, False]),
+        np.array([0.0]),
+        np.array([0.0]),
+        60.0,
+    )
     assert np.all(att == 0.0)
 
 
@@ -89,7 +101,7 @@ def test_online_survives_a_long_gap_and_keeps_rows_on_object_change() -> None:
     online.add(0.0, 0.0, 0.0, True)
     online.add(100.0, 100.0, 0.0, True)  # 100 s later: the window holds only the new sample
     w = online.window()
-    assert w[0, -1] == pytest.approx(math.exp(-100.0**2 / (2 * 60.0**2)))
+    assert w[0, -1] == pytest.approx(math.exp(-(100.0**2) / (2 * 60.0**2)))
     assert np.count_nonzero(w[1]) == 1
     online.set_objects(np.array([[100.0, 0.0]]), [1])
     assert np.array_equal(online.window()[0], w[1])

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import sklearn
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
 
 from gazeintent import paper
 from gazeintent.learning.model_file import IntentModel, ModelFileError, load_model, save_model
@@ -27,6 +27,12 @@ __all__ = ["DEFAULT_GRID", "default_model_path", "ensure_default_model"]
 #: Small fixed grid for the first-run model (4 points, 2 inner folds) so it trains in well under
 #: a minute; ``gazeintent train`` uses the full :class:`HyperGrid` instead.
 DEFAULT_GRID = HyperGrid(C=(0.1, 1.0), gamma_factor=(0.25, 1.0), inner_folds=2)
+
+
+def _step(progress: Progress, task: TaskID, label: str) -> None:
+    """Mark the previous phase done and show the next one's label."""
+    done = progress.tasks[task].fields.get("phases", 0)
+    progress.update(task, completed=done, description=f"training {label}", phases=done + 1)
 
 
 def default_model_path(data_dir: Path, predictor: str, preset: str, seed: int) -> Path:
@@ -56,21 +62,38 @@ def ensure_default_model(
             return load_model(path, predictor=predictor)
         except ModelFileError as exc:
             log.warning("cached default model unusable, training a new one: %s", exc)
-    log.info("no %s model in %s: training one from a simulated %s study (first run only)", predictor, path.parent,
-             preset)
+    log.info(
+        "no %s model in %s: training one from a simulated %s study (first run only)",
+        predictor,
+        path.parent,
+        preset,
+    )
     console = Console(stderr=True)
     with Progress(
-        TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(), console=console, disable=not show_progress, transient=False,
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(),
+        console=console,
+        disable=not show_progress,
+        transient=False,
     ) as progress:
-        sim_task = progress.add_task(f"simulating {participants}×{trials} trials ({preset})", total=participants * trials)
+        sim_task = progress.add_task(
+            f"simulating {participants}×{trials} trials ({preset})", total=participants * trials
+        )
         sessions = simulated_sessions(
-            SimParams(preset=preset), participants=participants, trials=trials, seed=seed,  # type: ignore[arg-type]
+            SimParams(preset=preset),
+            participants=participants,
+            trials=trials,
+            seed=seed,
             advance=lambda: progress.advance(sim_task),
         )
         train_task = progress.add_task(f"training {predictor}", total=2)
         model = train_model(
-            predictor, sessions, VapParams(), DEFAULT_GRID,
+            predictor,
+            sessions,
+            VapParams(),
+            DEFAULT_GRID,
             metadata={
                 "dataset": f"simulated: gazeintent.sim preset={preset} seed={seed} "
                 f"{participants} participants × {trials} trials",
@@ -79,7 +102,7 @@ def ensure_default_model(
                 "seed": seed,
                 "sklearn": sklearn.__version__,
             },
-            progress=lambda _label: progress.advance(train_task, 0.0),
+            progress=lambda label: _step(progress, train_task, label),
         )
         progress.update(train_task, completed=2)
     save_model(model, path)

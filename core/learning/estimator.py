@@ -1,3 +1,4 @@
+# ruff: noqa: N803, N806 - X and C are scikit-learn's own parameter names (fit(X, y), SVC(C=...))
 """The classifier of the intention models: an RBF SVM with Platt-scaled probabilities.
 
 ``CalibratedClassifierCV(SVC(), ensemble=False)`` (DESIGN §7; ``SVC(probability=True)`` is deprecated
@@ -35,23 +36,42 @@ FloatArray = npt.NDArray[np.float64]
 _BLOCK_ROWS = 8192
 
 
-def sq_distances(a: npt.NDArray[Any], b: npt.NDArray[Any]) -> npt.NDArray[Any]:
+def _flush_subnormal(a: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
+    """Set float32 values below 1e-30 in magnitude to 0 (a copy).
+
+    Attention far from an object underflows to subnormal numbers in single precision, and
+    arithmetic on subnormals is many times slower on this CPU; their value is far below float32's
+    resolution of the other terms, so zero is exact to the precision used.
+    """
+    return np.where(np.abs(a) < 1e-30, np.float32(0.0), a)
+
+
+def sq_distances(
+    a: npt.NDArray[Any], b: npt.NDArray[Any], b_sq_norms: npt.NDArray[Any] | None = None
+) -> npt.NDArray[Any]:
     """Squared Euclidean distances, shape (len(a), len(b)), by ``|a|² + |b|² − 2 a·b`` (BLAS), ≥ 0."""
     d = a @ b.T
     d *= -2.0
     d += np.einsum("ij,ij->i", a, a)[:, None]
-    d += np.einsum("ij,ij->i", b, b)[None, :]
-    return np.maximum(d, 0.0, out=d)
+    d += (np.einsum("ij,ij->i", b, b) if b_sq_norms is None else b_sq_norms)[None, :]
+    out: npt.NDArray[Any] = np.maximum(d, 0.0, out=d)
+    return out
 
 
-def rbf_kernel(a: npt.NDArray[Any], b: npt.NDArray[Any], gamma: float) -> npt.NDArray[Any]:
-    """``exp(-gamma |a - b|²)``, shape (len(a), len(b)), in the inputs' precision."""
-    d = sq_distances(a, b)
+def rbf_kernel(
+    a: npt.NDArray[Any], b: npt.NDArray[Any], gamma: float, b_sq_norms: npt.NDArray[Any] | None = None
+) -> npt.NDArray[Any]:
+    """``exp(-gamma |a - b|²)``, shape (len(a), len(b)), in the inputs' precision.
+
+    ``b_sq_norms`` (shape (len(b),)) are the rows' squared norms when already known.
+    """
+    d = sq_distances(a, b, b_sq_norms)
     d *= -gamma
-    return np.exp(d, out=d)
+    out: npt.NDArray[Any] = np.exp(d, out=d)
+    return out
 
 
-class VapSVC(ClassifierMixin, BaseEstimator):
+class VapSVC(ClassifierMixin, BaseEstimator):  # type: ignore[misc]  # sklearn ships no type stubs
     """Binary RBF SVM with Platt probabilities, scikit-learn compatible.
 
     Parameters
@@ -120,7 +140,8 @@ class VapSVC(ClassifierMixin, BaseEstimator):
         folds = int(min(self.calibration_folds, counts.min()))
         if folds < 2:
             raise ValueError(
-                f"VapSVC needs at least 2 rows of each class for its calibration folds; class counts {counts.tolist()}"
+                f"VapSVC needs at least 2 rows of each class for its calibration folds; "
+                f"class counts {counts.tolist()}"
             )
         self.gamma_ = gamma_
         kernel = rbf_kernel(X, X, gamma_)
@@ -131,6 +152,7 @@ class VapSVC(ClassifierMixin, BaseEstimator):
         fitted = calibrated.calibrated_classifiers_[0]
         inner: SVC = fitted.estimator
         self.support_vectors_ = X[inner.support_]
+        self.support_sq_norms_ = np.einsum("ij,ij->i", self.support_vectors_, self.support_vectors_)
         self.dual_coef_ = np.asarray(inner.dual_coef_, dtype=float)[0]
         self.intercept_ = float(inner.intercept_[0])
         sigmoid = fitted.calibrators[0]
@@ -145,16 +167,22 @@ class VapSVC(ClassifierMixin, BaseEstimator):
         """:meth:`decision_function` without input validation (X: shape (n, n_features_in_)).
 
         ``single``: compute the kernel in single precision (decision values within about 1e-5 of
-        double precision; float32 ``exp`` is about ten times faster on this machine). The t_prior
-        sweep uses it; training, ``predict_proba`` and the online plugins use double precision.
+        double precision; float32 ``exp`` and matrix products are several times faster on this
+        machine). The t_prior sweep uses it; training, ``predict_proba`` and the online plugins use
+        double precision.
         """
         dtype = np.float32 if single else np.float64
-        sv = self.support_vectors_.astype(dtype)
-        coef = self.dual_coef_.astype(dtype)
+        sv = self.support_vectors_.astype(dtype, copy=False)  # no copy in double precision
+        if single:
+            sv = _flush_subnormal(sv)
+        coef = self.dual_coef_.astype(dtype, copy=False)
+        norms = np.einsum("ij,ij->i", sv, sv) if single else self.support_sq_norms_
         out = np.empty(X.shape[0])
         for start in range(0, X.shape[0], _BLOCK_ROWS):
             block = X[start : start + _BLOCK_ROWS].astype(dtype, copy=False)
-            kernel = rbf_kernel(block, sv, self.gamma_)
+            if single:
+                block = _flush_subnormal(block)
+            kernel = rbf_kernel(block, sv, self.gamma_, norms)
             out[start : start + block.shape[0]] = kernel @ coef
         return out + self.intercept_
 

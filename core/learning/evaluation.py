@@ -71,11 +71,13 @@ def parse_t_prior(spec: str, rate_hz: float = paper.RATE_HZ) -> FloatArray:
         start, stop = float(parts[0]), float(parts[1])
         step = 1.0 / rate_hz if parts[2].strip() == "frame" else float(parts[2])
     except ValueError:
-        raise ValueError(f"--t-prior {spec!r}: expected START:STOP:STEP in seconds, e.g. 0:3:0.0133 or 0:3:frame") from None
+        raise ValueError(
+            f"--t-prior {spec!r}: expected START:STOP:STEP in seconds, e.g. 0:3:0.0133 or 0:3:frame"
+        ) from None
     if not (math.isfinite(start) and math.isfinite(stop) and step > 0 and stop >= start >= 0):
         raise ValueError(f"--t-prior {spec!r}: need 0 ≤ START ≤ STOP and STEP > 0")
     n = math.floor((stop - start) / step + 1e-9) + 1
-    return start + step * np.arange(n)
+    return np.asarray(start + step * np.arange(n), dtype=np.float64)
 
 
 def is_hard(phase: Phase, n_candidates: int) -> bool:
@@ -180,10 +182,16 @@ class EvalResult:
             "predictors": list(self.config.predictors),
             "n_sessions": self.n_sessions,
             "n_participants": self.n_participants,
-            "vap": {"sigma_mm": self.config.vap.sigma_mm, "window_s": self.config.vap.window_s,
-                    "rate_hz": self.config.vap.rate_hz},
+            "vap": {
+                "sigma_mm": self.config.vap.sigma_mm,
+                "window_s": self.config.vap.window_s,
+                "rate_hz": self.config.vap.rate_hz,
+            },
             "pretrained": sorted(self.config.models),
-            "hard_cases": {"pick_min": paper.HARD_CASE_PICK_CANDIDATES, "place": list(paper.HARD_CASE_PLACE_CANDIDATES)},
+            "hard_cases": {
+                "pick_min": paper.HARD_CASE_PICK_CANDIDATES,
+                "place": list(paper.HARD_CASE_PLACE_CANDIDATES),
+            },
         }
         return out
 
@@ -209,7 +217,8 @@ def _fold_ids(eps: Sequence[Episode], cfg: EvalConfig) -> npt.NDArray[np.int64]:
         parts = sorted({e.participant for e in eps})
         if len(parts) < 2:
             raise ValueError(
-                f"grouped folds need at least 2 participants, the dataset has {len(parts)}; use --group-by none"
+                f"grouped folds need at least 2 participants, the dataset has {len(parts)}; "
+                "use --group-by none"
             )
         groups = np.array([parts.index(e.participant) for e in eps])
         splitter = GroupKFold(n_splits=min(cfg.folds, len(parts)))
@@ -266,21 +275,40 @@ def evaluate(sessions: Sequence[Session], cfg: EvalConfig, *, advance: Progress 
                 if pred in cfg.models:
                     models[pred] = getattr(cfg.models[pred], phase)
                 elif pred in LEARNED:
-                    fit = fit_phase(pred, phase, profile_cache[vap_of[pred]], train, vap_of[pred], cfg.grid,
-                                    random_state=cfg.seed)
+                    fit = fit_phase(
+                        pred,
+                        phase,
+                        profile_cache[vap_of[pred]],
+                        train,
+                        vap_of[pred],
+                        cfg.grid,
+                        random_state=cfg.seed,
+                    )
                     models[pred] = fit.model
                     scores[phase][pred].folds.append(
-                        {"fold": f, "C": fit.C, "gamma": fit.gamma, "inner_cv_top1": fit.cv_top1,
-                         "n_train_episodes": fit.n_episodes}
+                        {
+                            "fold": f,
+                            "C": fit.C,
+                            "gamma": fit.gamma,
+                            "inner_cv_top1": fit.cv_top1,
+                            "n_train_episodes": fit.n_episodes,
+                        }
                     )
                 tick(1)
-            rows_total += _score_fold(phase, [eps[i] for i in test_idx], test_idx, models, profile_cache, vap_of,
-                                      t_prior, scores[phase], cfg)
+            rows_total += _score_fold(
+                phase,
+                [eps[i] for i in test_idx],
+                test_idx,
+                models,
+                profile_cache,
+                vap_of,
+                t_prior,
+                scores[phase],
+                cfg,
+            )
         for pred in cfg.predictors:
             scores[phase][pred].object_correct /= max(rows_total, 1)
-    result = EvalResult(
-        cfg, eps_by_phase, scores, len(sessions), len({s.participant for s in sessions})
-    )
+    result = EvalResult(cfg, eps_by_phase, scores, len(sessions), len({s.participant for s in sessions}))
     _add_statistics(result)
     return result
 
@@ -312,7 +340,9 @@ def _score_fold(
         rows_here = 0
         for start in range(0, len(test), _EPISODE_BLOCK):
             block = test[start : start + _EPISODE_BLOCK]
-            feats = [episode_windows(profile_cache[v][e.session], e, t_prior, v, with_f2=need_f2) for e in block]
+            feats = [
+                episode_windows(profile_cache[v][e.session], e, t_prior, v, with_f2=need_f2) for e in block
+            ]
             shapes = [f.shape[:2] for f in feats]  # (s, k)
             flat = np.concatenate([f.reshape(-1, f.shape[-1]) for f in feats])
             labels = np.concatenate(
@@ -322,13 +352,11 @@ def _score_fold(
             for pred in preds:
                 x = flat if "F2" in FEATURE_SETS[pred][phase] else flat[:, :w]
                 if pred == "dwell":
-                    proba_rows = np.concatenate(
-                        [dwell_probabilities(f[..., :w]).reshape(-1) for f in feats]
-                    )
+                    proba_rows = np.concatenate([dwell_probabilities(f[..., :w]).reshape(-1) for f in feats])
                     label_pred = proba_rows >= 0.5
                 else:
                     model = models[pred]
-                    dec = model.raw_decision(x, single=True)
+                    dec = model.raw_decision(x)
                     proba_rows = model.proba_from_decision(dec)[:, 1]
                     label_pred = dec > 0
                 # per-object accuracy per t_prior: rows are (episode, shift, candidate) in C order
@@ -341,7 +369,7 @@ def _score_fold(
                     pos += s * k
         n_rows = max(n_rows, rows_here)
     # rows counted per shift: the per-t object accuracy divides by rows per shift
-    return n_rows // max(t_prior.shape[0], 1)
+    return int(n_rows // max(int(t_prior.shape[0]), 1))
 
 
 def _add_statistics(result: EvalResult) -> None:
@@ -358,4 +386,7 @@ def _add_statistics(result: EvalResult) -> None:
         if len(svms) == 2 and mask.sum() >= 1:
             a = result.scores[phase]["huang"].correct[mask]
             b = result.scores[phase]["stolzenwald"].correct[mask]
-            result.paired[phase] = {"subset": subset, **paired_comparison(a, b, names=("huang", "stolzenwald"))}
+            result.paired[phase] = {
+                "subset": subset,
+                **paired_comparison(a, b, names=("huang", "stolzenwald")),
+            }

@@ -100,7 +100,9 @@ def session_profile(session: Session, params: VapParams) -> SessionProfile:
     xy = np.array([[o.x_mm, o.y_mm] for o in session.objects], dtype=float)
     column = {o.id: i for i, o in enumerate(session.objects)}
     kinds = np.array([o.kind for o in session.objects], dtype=np.int64)
-    return SessionProfile(session, gaze, ProfileWindows(profiles(gaze, xy, params), params.n_window), column, kinds)
+    return SessionProfile(
+        session, gaze, ProfileWindows(profiles(gaze, xy, params), params.n_window), column, kinds
+    )
 
 
 def episode_windows(
@@ -138,7 +140,12 @@ def episode_windows(
 
 
 def feature_matrix(
-    profiles_: list[SessionProfile], eps: list[Episode], params: VapParams, *, with_f2: bool, t_prior_s: float = 0.0
+    profiles_: list[SessionProfile],
+    eps: list[Episode],
+    params: VapParams,
+    *,
+    with_f2: bool,
+    t_prior_s: float = 0.0,
 ) -> tuple[FloatArray, IntArray, IntArray]:
     """Training rows: one per candidate of each episode, at one t_prior.
 
@@ -179,4 +186,5 @@ def dwell_probabilities(f1: FloatArray) -> FloatArray:
     total = sums.sum(axis=-1, keepdims=True)
     k = sums.shape[-1]
     uniform = np.full_like(sums, 1.0 / k) if k else sums
-    return np.where(total > 0, sums / np.where(total > 0, total, 1.0), uniform)
+    out: FloatArray = np.where(total > 0, sums / np.where(total > 0, total, 1.0), uniform)
+    return out

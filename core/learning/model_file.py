@@ -28,13 +28,12 @@ __all__ = ["MODEL_FORMAT", "TRUSTED_TYPES", "IntentModel", "ModelFileError", "lo
 
 MODEL_FORMAT = "gazeintent.model/1"
 
-#: Every type a gazeintent model file may contain beside skops' built-in safe types.
+#: Every type a gazeintent model file may contain beyond skops' default-trusted ones
+#: (numpy arrays, scikit-learn estimators).
 TRUSTED_TYPES: tuple[str, ...] = (
     "gazeintent.learning.estimator.VapSVC",
-    "sklearn.calibration.CalibratedClassifierCV",
     "sklearn.calibration._CalibratedClassifier",
     "sklearn.calibration._SigmoidCalibration",
-    "sklearn.svm._classes.SVC",
     "sklearn.model_selection._split.StratifiedKFold",
 )
 
@@ -105,24 +104,32 @@ def load_model(path: Path, *, predictor: str | None = None) -> IntentModel:
     """
     path = Path(path)
     if not path.is_file():
-        raise ModelFileError(f"{path}: no such model file; train one with `gazeintent train DATASET -o {path}`")
+        raise ModelFileError(
+            f"{path}: no such model file; train one with `gazeintent train DATASET -o {path}`"
+        )
     try:
         untrusted = skio.get_untrusted_types(file=path)
     except Exception as exc:
-        raise ModelFileError(f"{path}: not a skops model file ({exc}); train one with `gazeintent train`") from None
+        raise ModelFileError(
+            f"{path}: not a skops model file ({exc}); train one with `gazeintent train`"
+        ) from None
     unknown = sorted(set(untrusted) - set(TRUSTED_TYPES))
     if unknown:
         raise ModelFileError(
-            f"{path}: refusing to load: it would build types outside the trusted list ({', '.join(unknown)}); "
+            f"{path}: refusing to load: it would build types outside the trusted list "
+            f"({', '.join(unknown)}); "
             "it was not written by gazeintent train"
         )
     payload = skio.load(path, trusted=[t for t in untrusted if t in TRUSTED_TYPES])
     if not isinstance(payload, dict) or payload.get("format") != MODEL_FORMAT:
         got = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
-        raise ModelFileError(f"{path}: model format {got!r} is not {MODEL_FORMAT!r}; retrain with `gazeintent train`")
+        raise ModelFileError(
+            f"{path}: model format {got!r} is not {MODEL_FORMAT!r}; retrain with `gazeintent train`"
+        )
     if payload.get("sklearn_version") != sklearn.__version__:
         raise ModelFileError(
-            f"{path}: trained with scikit-learn {payload.get('sklearn_version')}, this is {sklearn.__version__}; "
+            f"{path}: trained with scikit-learn {payload.get('sklearn_version')}, "
+            f"this is {sklearn.__version__}; "
             "SVM internals may differ — retrain with `gazeintent train`"
         )
     if predictor is not None and payload.get("predictor") != predictor:
@@ -132,7 +139,9 @@ def load_model(path: Path, *, predictor: str | None = None) -> IntentModel:
         )
     for phase in ("pick", "place"):
         if not isinstance(payload.get(phase), VapSVC):
-            raise ModelFileError(f"{path}: the {phase} model is missing or not a VapSVC; retrain with gazeintent train")
+            raise ModelFileError(
+                f"{path}: the {phase} model is missing or not a VapSVC; retrain with gazeintent train"
+            )
     return IntentModel(
         predictor=str(payload["predictor"]),
         pick=payload["pick"],

@@ -97,9 +97,16 @@ def paired_comparison(a: FloatArray, b: FloatArray, *, names: tuple[str, str]) -
         t_stat, p_t = float(res.statistic), float(res.pvalue)
     ra, rb = a[:, 0] > 0.5, b[:, 0] > 0.5
     a_only, b_only = int(np.sum(ra & ~rb)), int(np.sum(rb & ~ra))
-    p_mc = float(stats.binomtest(min(a_only, b_only), a_only + b_only, 0.5).pvalue) if a_only + b_only else 1.0
+    p_mc = (
+        float(stats.binomtest(min(a_only, b_only), a_only + b_only, 0.5).pvalue) if a_only + b_only else 1.0
+    )
     return {
         "models": list(names),
-        "paired_t": {"t": t_stat, "p": p_t, "mean_diff": float(diff.mean()), "n_episodes": int(diff.shape[0])},
+        "paired_t": {
+            "t": t_stat,
+            "p": p_t,
+            "mean_diff": float(diff.mean()),
+            "n_episodes": int(diff.shape[0]),
+        },
         "mcnemar_t0": {f"{names[0]}_only": a_only, f"{names[1]}_only": b_only, "p": p_mc},
     }

@@ -20,7 +20,13 @@ from sklearn.model_selection import GroupKFold
 from sklearn.svm import SVC
 
 from gazeintent.learning.estimator import VapSVC, sq_distances
-from gazeintent.learning.features import FEATURE_SETS, LEARNED, SessionProfile, feature_matrix, session_profile
+from gazeintent.learning.features import (
+    FEATURE_SETS,
+    LEARNED,
+    SessionProfile,
+    feature_matrix,
+    session_profile,
+)
 from gazeintent.learning.model_file import IntentModel
 from gazeintent.sessions import Episode, Session, episodes
 from gazeintent.vap import VapParams
@@ -41,7 +47,7 @@ class HyperGrid:
 
     C: tuple[float, ...] = (0.1, 1.0, 10.0)
     gamma_factor: tuple[float, ...] = (0.25, 1.0, 4.0)
-    inner_folds: int = 3
+    inner_folds: int = 2
 
     @property
     def fixed(self) -> bool:
@@ -71,13 +77,13 @@ def episode_top1(scores: FloatArray, y: IntArray, episode: IntArray) -> float:
 
 
 def select_hyperparameters(
-    X: FloatArray, y: IntArray, episode: IntArray, groups: IntArray, grid: HyperGrid
+    x: FloatArray, y: IntArray, episode: IntArray, groups: IntArray, grid: HyperGrid
 ) -> tuple[float, float, float | None, dict[str, float]]:
     """Choose (C, gamma) by inner grouped CV on these training rows only.
 
     Parameters
     ----------
-    X : shape (n, d)
+    x : shape (n, d)
     y : shape (n,), 1 = chosen.
     episode : shape (n,), episode index of each row (rows of an episode stay together).
     groups : shape (n,), participant index of each row (inner folds group by it).
@@ -87,31 +93,34 @@ def select_hyperparameters(
     -------
     (C, gamma, inner-CV top-1 of the choice or None when fixed, score per grid point).
     """
-    var = float(X.var())
-    scale = 1.0 / (X.shape[1] * var) if var > 0 else 1.0
+    var = float(x.var())
+    scale = 1.0 / (x.shape[1] * var) if var > 0 else 1.0
     if grid.fixed:
         return grid.C[0], grid.gamma_factor[0] * scale, None, {}
     split_groups = groups if np.unique(groups).shape[0] >= grid.inner_folds else episode
     n_splits = min(grid.inner_folds, int(np.unique(split_groups).shape[0]))
     if n_splits < 2:
         return grid.C[0], grid.gamma_factor[0] * scale, None, {}
-    folds = list(GroupKFold(n_splits=n_splits).split(X, y, split_groups))
-    d2 = sq_distances(X, X)
-    per_point: dict[tuple[float, float], list[float]] = {(c, f): [] for f in grid.gamma_factor for c in grid.C}
-    for factor in grid.gamma_factor:
-        # the exponential in single precision: this only ranks grid points (the final fit is double)
-        kernel = np.exp((-factor * scale) * d2.astype(np.float32)).astype(np.float64)
-        for train, test in folds:
-            if np.unique(y[train]).shape[0] < 2:
-                continue
-            k_tr = kernel[np.ix_(train, train)]
-            k_te = kernel[np.ix_(test, train)]
+    folds = list(GroupKFold(n_splits=n_splits).split(x, y, split_groups))
+    d2 = sq_distances(x, x)
+    per_point: dict[tuple[float, float], list[float]] = {
+        (c, f): [] for f in grid.gamma_factor for c in grid.C
+    }
+    d2 = d2.astype(np.float32)  # the kernels below only rank grid points; the final fit is double
+    for train, test in folds:
+        if np.unique(y[train]).shape[0] < 2:
+            continue
+        d_tr = np.take(np.take(d2, train, axis=0), train, axis=1)
+        d_te = np.take(np.take(d2, test, axis=0), train, axis=1)
+        for factor in grid.gamma_factor:
+            g = np.float32(-factor * scale)
+            k_tr = np.exp(g * d_tr).astype(np.float64)
+            k_te = np.exp(g * d_te).astype(np.float64)
             for c in grid.C:
                 svc = SVC(kernel="precomputed", C=c, class_weight="balanced")
                 svc.fit(k_tr, y[train])
                 dec = svc.decision_function(k_te)
                 per_point[(c, factor)].append(episode_top1(dec, y[test], episode[test]))
-        del kernel
     scores: dict[str, float] = {}
     best: tuple[float, float, float] | None = None
     for factor in grid.gamma_factor:  # order: smaller gamma, then smaller C win ties
@@ -143,16 +152,16 @@ def fit_phase(
         raise ValueError(f"predictor {predictor!r} does not learn; the learned ones are {', '.join(LEARNED)}")
     chosen = [e for e in eps if e.phase == phase and e.n_candidates >= 2]
     with_f2 = "F2" in FEATURE_SETS[predictor][phase]
-    X, y, ep_idx = feature_matrix(list(profiles_), chosen, params, with_f2=with_f2)
-    if X.shape[0] == 0 or np.unique(y).shape[0] < 2:
+    x, y, ep_idx = feature_matrix(list(profiles_), chosen, params, with_f2=with_f2)
+    if x.shape[0] == 0 or np.unique(y).shape[0] < 2:
         raise ValueError(
             f"no {phase} episodes with two or more candidates to train on; record or simulate more sessions"
         )
     participants = {p: i for i, p in enumerate(sorted({e.participant for e in chosen}))}
     groups = np.array([participants[chosen[i].participant] for i in ep_idx], dtype=np.int64)
-    c, gamma, cv_top1, table = select_hyperparameters(X, y, ep_idx, groups, grid)
-    model = VapSVC(C=c, gamma=gamma, random_state=random_state).fit(X, y)
-    return PhaseFit(model, c, gamma, cv_top1, table, len(chosen), int(X.shape[0]))
+    c, gamma, cv_top1, table = select_hyperparameters(x, y, ep_idx, groups, grid)
+    model = VapSVC(C=c, gamma=gamma, random_state=random_state).fit(x, y)
+    return PhaseFit(model, c, gamma, cv_top1, table, len(chosen), int(x.shape[0]))
 
 
 ProgressFn = Callable[[str], None]
@@ -178,13 +187,17 @@ def train_model(
     for phase in ("pick", "place"):
         if progress is not None:
             progress(f"{predictor} {phase}")
-        fits[phase] = fit_phase(predictor, phase, profiles_, eps, params, grid)  # type: ignore[arg-type]
+        fits[phase] = fit_phase(predictor, phase, profiles_, eps, params, grid)
     meta: dict[str, Any] = dict(metadata or {})
     meta.update(
         {
             "n_sessions": len(sessions),
             "participants": sorted({s.participant for s in sessions}),
-            "grid": {"C": list(grid.C), "gamma_factor": list(grid.gamma_factor), "inner_folds": grid.inner_folds},
+            "grid": {
+                "C": list(grid.C),
+                "gamma_factor": list(grid.gamma_factor),
+                "inner_folds": grid.inner_folds,
+            },
             "class_weight": "balanced",
         }
     )

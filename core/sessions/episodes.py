@@ -21,7 +21,15 @@ from gazeintent.messages import TaskObject
 from gazeintent.sessions.format import Session, SessionEvent
 from gazeintent.task.candidates import pick_candidates, place_candidates
 
-__all__ = ["CandidateSpan", "Episode", "ReplayStep", "TaskRuleError", "candidate_timeline", "episodes", "replay"]
+__all__ = [
+    "CandidateSpan",
+    "Episode",
+    "ReplayStep",
+    "TaskRuleError",
+    "candidate_timeline",
+    "episodes",
+    "replay",
+]
 
 Phase = Literal["pick", "place"]
 
@@ -73,7 +81,9 @@ def replay(objects: Sequence[TaskObject], events: Sequence[SessionEvent]) -> Ite
             continue
         # place / reject
         if obj.role != "target":
-            raise TaskRuleError(i, "object", f"{ev.action}s on {ev.object!r}, which is a stock piece, not a target")
+            raise TaskRuleError(
+                i, "object", f"{ev.action}s on {ev.object!r}, which is a stock piece, not a target"
+            )
         if obj.state != "open":
             raise TaskRuleError(i, "object", f"{ev.action}s on target {ev.object!r}, which is already done")
         if held is None or ev.piece != held:
@@ -83,7 +93,8 @@ def replay(objects: Sequence[TaskObject], events: Sequence[SessionEvent]) -> Ite
         if ev.action == "place":
             if piece.kind != obj.kind:
                 raise TaskRuleError(
-                    i, "object",
+                    i,
+                    "object",
                     f"places piece {held!r} of kind {piece.kind} on target {ev.object!r} of another kind "
                     f"({obj.kind}); a mismatch is a 'reject'",
                 )
@@ -146,7 +157,15 @@ def episodes(session: Session, index: int = 0) -> list[Episode]:
             open_t = tuple(o.id for o in step.objects if o.role == "target" and o.state == "open")
             out.append(
                 Episode(
-                    index, session.participant, phase, ev.t_s, t_prev, tuple(cands), ev.object, held, ev.action,
+                    index,
+                    session.participant,
+                    phase,
+                    ev.t_s,
+                    t_prev,
+                    tuple(cands),
+                    ev.object,
+                    held,
+                    ev.action,
                     open_t,
                 )
             )

@@ -60,12 +60,16 @@ class SessionFormatError(ValueError):
     :param column: the CSV column or JSON key, or None.
     """
 
-    def __init__(self, path: Path, message: str, *, line: int | None = None, column: str | None = None) -> None:
+    def __init__(
+        self, path: Path, message: str, *, line: int | None = None, column: str | None = None
+    ) -> None:
         self.path = path
         self.line = line
         self.column = column
         self.message = message
-        where = str(path) + (f":{line}" if line is not None else "") + (f" column {column!r}" if column else "")
+        where = (
+            str(path) + (f":{line}" if line is not None else "") + (f" column {column!r}" if column else "")
+        )
         super().__init__(f"{where}: {message} (see DESIGN §9 for the session format)")
 
 
@@ -134,7 +138,8 @@ def load_dataset(root: Path) -> list[Session]:
     folders = find_sessions(root)
     if not folders:
         raise SessionFormatError(
-            Path(root), "holds no session: no session.json in it or below it (make one with simulate-sessions)"
+            Path(root),
+            "holds no session: no session.json in it or below it (make one with simulate-sessions)",
         )
     return [load_session(f) for f in folders]
 
@@ -175,7 +180,9 @@ def _load_meta(path: Path) -> dict[str, object]:
     if not isinstance(raw, dict):
         raise SessionFormatError(path, "must hold a JSON object")
     if raw.get("format") != FORMAT:
-        raise SessionFormatError(path, f"format is {raw.get('format')!r}, expected {FORMAT!r}", column="format")
+        raise SessionFormatError(
+            path, f"format is {raw.get('format')!r}, expected {FORMAT!r}", column="format"
+        )
     out: dict[str, object] = {}
     for key in ("participant", "trial"):
         value = raw.get(key)
@@ -214,13 +221,18 @@ def _rows(path: Path, required: Sequence[str]) -> Iterator[tuple[int, dict[str, 
         for col in required:
             if col not in header:
                 raise SessionFormatError(
-                    path, f"has no column {col!r} (header must include {','.join(required)})", line=1, column=col
+                    path,
+                    f"has no column {col!r} (header must include {','.join(required)})",
+                    line=1,
+                    column=col,
                 )
         for lineno, values in enumerate(reader, start=2):
             if not values or all(v.strip() == "" for v in values):
                 continue
             if len(values) != len(header):
-                raise SessionFormatError(path, f"has {len(values)} fields, the header has {len(header)}", line=lineno)
+                raise SessionFormatError(
+                    path, f"has {len(values)} fields, the header has {len(header)}", line=lineno
+                )
             yield lineno, {h: v.strip() for h, v in zip(header, values, strict=True)}
 
 
@@ -248,7 +260,9 @@ def _load_objects(path: Path) -> tuple[TaskObject, ...]:
         seen.add(oid)
         role = row["role"]
         if role not in ("stock", "target"):
-            raise SessionFormatError(path, f"role {role!r} must be 'stock' or 'target'", line=lineno, column="role")
+            raise SessionFormatError(
+                path, f"role {role!r} must be 'stock' or 'target'", line=lineno, column="role"
+            )
         try:
             kind = int(row["kind"])
         except ValueError:
@@ -263,7 +277,10 @@ def _load_objects(path: Path) -> tuple[TaskObject, ...]:
         allowed = ("available",) if role == "stock" else ("open", "done")
         if state not in allowed:
             raise SessionFormatError(
-                path, f"a {role} object starts {' or '.join(allowed)}, not {state!r}", line=lineno, column="state"
+                path,
+                f"a {role} object starts {' or '.join(allowed)}, not {state!r}",
+                line=lineno,
+                column="state",
             )
         orientation = 0
         if row.get("orientation", "") != "":
@@ -273,11 +290,13 @@ def _load_objects(path: Path) -> tuple[TaskObject, ...]:
                 orientation = -1
             if not 0 <= orientation <= 3:
                 raise SessionFormatError(
-                    path, f"orientation {row['orientation']!r} must be 0..3 (quarter turns)", line=lineno,
+                    path,
+                    f"orientation {row['orientation']!r} must be 0..3 (quarter turns)",
+                    line=lineno,
                     column="orientation",
                 )
         objects.append(
-            TaskObject(id=oid, role=role, kind=kind, x_mm=x, y_mm=y, state=state, orientation=orientation)  # type: ignore[arg-type]
+            TaskObject(id=oid, role=role, kind=kind, x_mm=x, y_mm=y, state=state, orientation=orientation)
         )
     if not objects:
         raise SessionFormatError(path, "lists no objects", line=1)
@@ -307,7 +326,9 @@ def _load_gaze(
             for col, v in (("x_mm", x), ("y_mm", y)):
                 if not math.isfinite(v):
                     raise SessionFormatError(
-                        path, "a valid sample needs a finite coordinate (set valid to 0 when lost)", line=lineno,
+                        path,
+                        "a valid sample needs a finite coordinate (set valid to 0 when lost)",
+                        line=lineno,
                         column=col,
                     )
         ts.append(t)
@@ -338,7 +359,9 @@ def _load_events(path: Path) -> tuple[tuple[SessionEvent, ...], tuple[int, ...]]
             raise SessionFormatError(path, "an event needs an object", line=lineno, column="object")
         piece = row["piece"] or (obj if action == "pick" else "")
         if piece == "":
-            raise SessionFormatError(path, f"a {action} needs the piece (stock id)", line=lineno, column="piece")
+            raise SessionFormatError(
+                path, f"a {action} needs the piece (stock id)", line=lineno, column="piece"
+            )
         events.append(SessionEvent(t_s=t, action=action, object=obj, piece=piece))  # type: ignore[arg-type]
         lines.append(lineno)
     return tuple(events), tuple(lines)
@@ -420,7 +443,10 @@ def write_session(session: Session, folder: Path, *, overwrite: bool = False) ->
             load_session(tmp)
         except SessionFormatError as exc:
             raise SessionFormatError(
-                folder / exc.path.name, exc.message + " — nothing was written", line=exc.line, column=exc.column
+                folder / exc.path.name,
+                exc.message + " — nothing was written",
+                line=exc.line,
+                column=exc.column,
             ) from None
         if folder.exists():
             old = folder.with_name(f".{folder.name}.old")

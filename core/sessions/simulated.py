@@ -50,7 +50,9 @@ def simulated_sessions(
     out = []
     for p in range(1, participants + 1):
         for t in range(1, trials + 1):
-            out.append(session_from_record(simulate_trial(params, participant=p, trial=t, seed=seed), seed=seed))
+            out.append(
+                session_from_record(simulate_trial(params, participant=p, trial=t, seed=seed), seed=seed)
+            )
             if advance is not None:
                 advance()
     return out
@@ -70,8 +72,14 @@ def simulate_study(
     written = []
     for p in range(1, participants + 1):
         for t in range(1, trials + 1):
-            session = session_from_record(simulate_trial(params, participant=p, trial=t, seed=seed), seed=seed)
-            written.append(write_session(session, Path(folder) / session.participant / session.trial, overwrite=overwrite))
+            session = session_from_record(
+                simulate_trial(params, participant=p, trial=t, seed=seed), seed=seed
+            )
+            written.append(
+                write_session(
+                    session, Path(folder) / session.participant / session.trial, overwrite=overwrite
+                )
+            )
             if advance is not None:
                 advance()
     return written

@@ -1,4 +1,4 @@
-"""Built-in intention predictors: ``dwell`` (the no-learning floor), ``huang`` (F1), ``stolzenwald`` (F1+F2)."""
+"""Built-in intention predictors: ``dwell`` (no-learning floor), ``huang`` (F1), ``stolzenwald`` (F1+F2)."""
 
 from __future__ import annotations
 

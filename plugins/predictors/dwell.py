@@ -10,9 +10,9 @@ from pydantic import Field
 
 from gazeintent import paper
 from gazeintent.learning.features import dwell_probabilities
+from gazeintent.plugins.predictors.online import OnlineVapPredictor
 from gazeintent.roles import PluginContext, PluginParams
 from gazeintent.vap import VapParams
-from gazeintent.plugins.predictors.online import OnlineVapPredictor
 
 __all__ = ["DwellPredictor"]
 
@@ -21,7 +21,7 @@ class DwellPredictor(OnlineVapPredictor):
     """P(chosen) of a candidate = its attention over the last window / the candidates' total."""
 
     class Params(PluginParams):
-        """:param sigma_mm: attention kernel width, mm. :param window_s: window, s. :param rate_hz: model rate."""
+        """Kernel width ``sigma_mm`` (mm), window ``window_s`` (s) and model rate ``rate_hz`` (Hz)."""
 
         sigma_mm: float = Field(default=paper.SIGMA_MM, gt=0)
         window_s: float = Field(default=paper.WINDOW_S, gt=0)

@@ -52,12 +52,15 @@ class OnlineVapPredictor(Predictor):
         xy = [(o.x_mm, o.y_mm) for o in state.objects]
         if ids != self._ids or xy != self._xy:
             old = {oid: i for i, oid in enumerate(self._ids)}
-            keep = [old.get(oid) if (oid in old and self._xy[old[oid]] == p) else None for oid, p in zip(ids, xy, strict=True)]
+            keep = [
+                old.get(oid) if (oid in old and self._xy[old[oid]] == p) else None
+                for oid, p in zip(ids, xy, strict=True)
+            ]
             self._vap.set_objects(np.array(xy, dtype=float).reshape(-1, 2), keep)
             self._ids, self._xy = ids, xy
         row = {oid: i for i, oid in enumerate(ids)}
         cands: list[TaskObject] = candidates(state)
-        self._phase = state.phase if state.phase in ("pick", "place") and cands else None  # type: ignore[assignment]
+        self._phase = state.phase if state.phase in ("pick", "place") and cands else None
         self._cand_ids = [c.id for c in cands]
         self._cand_rows = np.array([row[c.id] for c in cands], dtype=np.int64)
         self._cand_kinds = np.array([c.kind for c in cands], dtype=np.int64)
@@ -72,7 +75,9 @@ class OnlineVapPredictor(Predictor):
         t = sample.t_device
         if self._last_t is not None and t < self._last_t:
             self.samples_out_of_order += 1
-            raise ValueError(f"gaze sample at t_device={t} s is older than the previous one ({self._last_t} s)")
+            raise ValueError(
+                f"gaze sample at t_device={t} s is older than the previous one ({self._last_t} s)"
+            )
         self._last_t = t
         new_ticks = self._vap.add(t, sample.x_mm, sample.y_mm, sample.valid)
         if new_ticks == 0 or self._phase is None:

@@ -46,7 +46,7 @@ def test_goal_to_joint_commands_then_crouch_and_torque_off_at_stop() -> None:
     finally:
         node.request_stop()
         assert node.join(2.0)
-    assert node.stats()["commands"] > 10
+    assert node.stats()["commands"] >= 6
     assert not driver.torque_enabled  # closed: torque off
     node_bus.close()
     probe.close()

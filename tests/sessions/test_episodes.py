@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 from predictor_sessions import make_session
 
 from gazeintent.sessions import SessionEvent, candidate_timeline, episodes
@@ -27,8 +29,11 @@ def test_each_pick_and_place_is_an_episode_with_its_candidates() -> None:
 def test_a_reject_returns_the_piece_to_the_stock() -> None:
     s = make_session(8, n_episodes=1)
     pick, place = s.events
-    events = (pick, SessionEvent(t_s=place.t_s, action="reject", object=place.object, piece=place.piece),
-              SessionEvent(t_s=place.t_s + 1, action="pick", object=pick.object, piece=pick.object))
+    events = (
+        pick,
+        SessionEvent(t_s=place.t_s, action="reject", object=place.object, piece=place.piece),
+        SessionEvent(t_s=place.t_s + 1, action="pick", object=pick.object, piece=pick.object),
+    )
     s2 = type(s)(**{**s.__dict__, "events": events})
     eps = episodes(s2)
     assert [e.outcome for e in eps] == ["pick", "reject", "pick"]
@@ -42,4 +47,4 @@ def test_candidate_timeline_covers_the_session() -> None:
     assert [sp.phase for sp in spans[:4]] == ["pick", "place", "pick", "place"]
     assert spans[0].t_from_s == s.gaze_t_s[0]
     assert spans[-1].t_to_s == s.gaze_t_s[-1]
-    assert all(a.t_to_s == b.t_from_s for a, b in zip(spans, spans[1:], strict=False))
+    assert all(a.t_to_s == b.t_from_s for a, b in pairwise(spans))

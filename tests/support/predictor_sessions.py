@@ -21,23 +21,40 @@ def layout(rng: np.random.Generator, *, n_stock: int = 8) -> tuple[TaskObject, .
     for i in range(24):
         objects.append(
             TaskObject(
-                id=f"t{i}", role="target", kind=int(kinds[i]), x_mm=400.0 + 70.0 * (i % 6),
-                y_mm=80.0 + 80.0 * (i // 6), state="done" if i in done else "open",
+                id=f"t{i}",
+                role="target",
+                kind=int(kinds[i]),
+                x_mm=400.0 + 70.0 * (i % 6),
+                y_mm=80.0 + 80.0 * (i // 6),
+                state="done" if i in done else "open",
             )
         )
     open_kinds = [int(kinds[i]) for i in range(24) if i not in done]
     for j in range(n_stock):
         kind = open_kinds[j % len(open_kinds)]
         objects.append(
-            TaskObject(id=f"s{j}", role="stock", kind=kind, x_mm=60.0 + 90.0 * (j % 3), y_mm=70.0 + 80.0 * (j // 3),
-                       state="available")
+            TaskObject(
+                id=f"s{j}",
+                role="stock",
+                kind=kind,
+                x_mm=60.0 + 90.0 * (j % 3),
+                y_mm=70.0 + 80.0 * (j // 3),
+                state="available",
+            )
         )
     return tuple(objects)
 
 
 def make_session(
-    seed: int, *, participant: str = "p0", trial: str = "1", rate_hz: float = 75.0, n_episodes: int = 6,
-    n_stock: int = 8, t0_s: float = 10.0, loss: float = 0.1,
+    seed: int,
+    *,
+    participant: str = "p0",
+    trial: str = "1",
+    rate_hz: float = 75.0,
+    n_episodes: int = 6,
+    n_stock: int = 8,
+    t0_s: float = 10.0,
+    loss: float = 0.1,
 ) -> Session:
     """A valid session: ``n_episodes`` pick+place pairs with gaze at ``rate_hz``."""
     rng = np.random.default_rng(seed)
@@ -62,11 +79,17 @@ def make_session(
 
     for _ in range(n_episodes):
         stock = [o for o in objects if o.role == "stock" and state[o.id] == "available"]
-        fits = [s for s in stock if any(o.role == "target" and state[o.id] == "open" and o.kind == s.kind for o in objects)]
+        fits = [
+            s
+            for s in stock
+            if any(o.role == "target" and state[o.id] == "open" and o.kind == s.kind for o in objects)
+        ]
         if not fits:
             break
         piece = fits[int(rng.integers(len(fits)))]
-        targets = [o for o in objects if o.role == "target" and state[o.id] == "open" and o.kind == piece.kind]
+        targets = [
+            o for o in objects if o.role == "target" and state[o.id] == "open" and o.kind == piece.kind
+        ]
         target = targets[int(rng.integers(len(targets)))]
         distract = [stock[int(i)].id for i in rng.integers(len(stock), size=3)]
         look([*distract, target.id, piece.id], float(rng.uniform(0.25, 0.5)))
@@ -85,13 +108,22 @@ def make_session(
     x_all = np.where(valid, np.concatenate(xs), np.nan)
     y_all = np.where(valid, np.concatenate(ys), np.nan)
     return Session(
-        participant=participant, trial=trial, surface_mm=(885.0, 498.0), gaze_rate_hz=rate_hz, objects=objects,
-        gaze_t_s=t_all, gaze_x_mm=x_all, gaze_y_mm=y_all, gaze_valid=valid, events=tuple(events),
+        participant=participant,
+        trial=trial,
+        surface_mm=(885.0, 498.0),
+        gaze_rate_hz=rate_hz,
+        objects=objects,
+        gaze_t_s=t_all,
+        gaze_x_mm=x_all,
+        gaze_y_mm=y_all,
+        gaze_valid=valid,
+        events=tuple(events),
     )
 
 
-def make_dataset(root: object, *, participants: int = 3, trials: int = 2, n_episodes: int = 6,
-                 rate_hz: float = 75.0) -> None:
+def make_dataset(
+    root: object, *, participants: int = 3, trials: int = 2, n_episodes: int = 6, rate_hz: float = 75.0
+) -> None:
     """Write a small dataset of synthetic sessions under ``root``."""
     from pathlib import Path
 
@@ -99,5 +131,7 @@ def make_dataset(root: object, *, participants: int = 3, trials: int = 2, n_epis
 
     for p in range(participants):
         for tr in range(trials):
-            s = make_session(100 * p + tr, participant=f"p{p}", trial=str(tr), n_episodes=n_episodes, rate_hz=rate_hz)
+            s = make_session(
+                100 * p + tr, participant=f"p{p}", trial=str(tr), n_episodes=n_episodes, rate_hz=rate_hz
+            )
             write_session(s, Path(str(root)) / f"p{p}" / f"t{tr}")

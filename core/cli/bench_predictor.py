@@ -1,0 +1,160 @@
+"""``gazeintent bench predictor --json``: the cost of one online predictor update.
+
+One update is what the predictor node does per gaze sample: the VAP ring buffers of every object
+(O(objects)), then — at each model tick with candidates — the features and the SVM for every
+candidate. The same samples also drive a bare :class:`~gazeintent.vap.OnlineVap` (the reference,
+measured in the same run), so a slow machine shows in both figures.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import typer
+
+from gazeintent.cli.common import fail
+from gazeintent.learning.model_file import ModelFileError
+from gazeintent.messages import GazeSample, TaskObject, TaskState
+from gazeintent.roles import PluginContext, Predictor
+from gazeintent.vap import OnlineVap, VapParams
+
+__all__ = ["bench_predictor", "bench_state", "register"]
+
+#: The budget of one update (issue 3): median and 99th percentile, µs.
+BUDGET_P50_US = 1000.0
+BUDGET_P99_US = 3000.0
+
+
+def bench_state(n_stock: int = 4, seed: int = 0) -> TaskState:
+    """A pick-phase state of the block-copy layout with 24 pattern locations and ``n_stock`` stock pieces."""
+    from gazeintent.task.layout import TaskLayoutParams, generate_layout
+
+    objects = generate_layout(TaskLayoutParams(), seed)
+    targets = [o for o in objects if o.role == "target"]
+    stock: list[TaskObject] = []
+    kinds: set[int] = set()
+    for o in objects:  # one piece per kind first, as in the paper's "4 stock parts"
+        if o.role == "stock" and o.kind not in kinds and len(stock) < n_stock:
+            stock.append(o)
+            kinds.add(o.kind)
+    for o in objects:
+        if o.role == "stock" and o not in stock and len(stock) < n_stock:
+            stock.append(o)
+    return TaskState.make(t=0.0, objects=(*targets, *stock), held=None, phase="pick", episode_start=0.0)
+
+
+def _percentiles(values_ns: list[int]) -> tuple[float, float, float]:
+    a = np.array(values_ns, dtype=float) / 1000.0
+    return float(np.percentile(a, 50)), float(np.percentile(a, 99)), float(a.max())
+
+
+def bench_predictor(
+    predictor: Annotated[
+        str, typer.Option(help="Predictor plugin: stolzenwald, huang or dwell.")
+    ] = "stolzenwald",
+    model: Annotated[
+        Path | None, typer.Option(help="Model file (default: the cached default model).")
+    ] = None,
+    data_dir: Annotated[Path | None, typer.Option(help="Cache folder of the default model.")] = None,
+    samples: Annotated[
+        int, typer.Option(min=100, help="Gaze samples to time (after 300 warm-up samples).")
+    ] = 3000,
+    rate_hz: Annotated[float, typer.Option(help="Gaze sample rate, Hz.")] = 75.0,
+    stock: Annotated[int, typer.Option(min=1, help="Stock pieces on display (objects = 24 + stock).")] = 4,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON.")] = True,
+) -> None:
+    """Time one online update (VAP + SVM for all candidates) per gaze sample; print percentiles in µs."""
+    from gazeintent.plugins.predictors import gazeintent_predictors
+
+    classes = gazeintent_predictors()
+    if predictor not in classes:
+        fail(f"--predictor {predictor!r}: choose one of {', '.join(classes)}")
+    cls = classes[predictor]
+    section: dict[str, Any] = {} if model is None or predictor == "dwell" else {"model": model}
+    context = (
+        PluginContext(node="predictor")
+        if data_dir is None
+        else PluginContext(node="predictor", data_dir=data_dir)
+    )
+    try:
+        plugin: Predictor = cls(cls.Params(**section), context)
+    except ModelFileError as err:
+        fail(str(err))
+    state = bench_state(stock)
+    plugin.on_task_state(state)
+    xy = np.array([[o.x_mm, o.y_mm] for o in state.objects])
+    rng = np.random.default_rng(0)
+    n = samples + 300
+    # fixations of ~0.3 s on random objects, 8 mm noise, 5 % lost samples
+    which = np.repeat(rng.integers(0, xy.shape[0], size=n // 20 + 1), 20)[:n]
+    gx = xy[which, 0] + rng.normal(0, 8.0, n)
+    gy = xy[which, 1] + rng.normal(0, 8.0, n)
+    valid = rng.random(n) > 0.05
+    msgs = [
+        GazeSample.make(
+            t_device=i / rate_hz,
+            t_host=i / rate_hz,
+            x_mm=float(gx[i]) if valid[i] else float("nan"),
+            y_mm=float(gy[i]) if valid[i] else float("nan"),
+            valid=bool(valid[i]),
+        )
+        for i in range(n)
+    ]
+    ref = OnlineVap(getattr(plugin, "vap_params", VapParams()), xy)
+    t_update: list[int] = []
+    t_ref: list[int] = []
+    predictions = 0
+    for i, msg in enumerate(msgs):
+        s0 = time.perf_counter_ns()
+        out = plugin.on_gaze(msg)
+        s1 = time.perf_counter_ns()
+        ref.add(msg.t_device, msg.x_mm, msg.y_mm, msg.valid)
+        ref.window()
+        s2 = time.perf_counter_ns()
+        if i >= 300:
+            t_update.append(s1 - s0)
+            t_ref.append(s2 - s1)
+            predictions += out is not None
+    p50, p99, worst = _percentiles(t_update)
+    r50, r99, _ = _percentiles(t_ref)
+    # DESIGN §10: a tail target is met when the figure meets it or stays within 1.5× the reference's tail
+    tail_rule = "figure" if p99 < BUDGET_P99_US else ("reference" if p99 <= 1.5 * r99 else "not met")
+    result = {
+        "predictor": predictor,
+        "update_us_p50": round(p50, 2),
+        "update_us_p99": round(p99, 2),
+        "update_us_max": round(worst, 2),
+        "objects": len(state.objects),
+        "candidates": stock,
+        "rate_hz": rate_hz,
+        "samples": samples,
+        "predictions": predictions,
+        "reference": {
+            "what": "bare OnlineVap.add + window for all objects",
+            "us_p50": round(r50, 2),
+            "us_p99": round(r99, 2),
+        },
+        "budget": {
+            "p50_us": BUDGET_P50_US,
+            "p99_us": BUDGET_P99_US,
+            "p50_met": p50 < BUDGET_P50_US,
+            "p99_met": tail_rule != "not met",
+            "p99_met_by": tail_rule,
+        },
+    }
+    if as_json:
+        typer.echo(json.dumps(result))
+    else:
+        typer.echo(
+            f"{predictor}: p50 {p50:.1f} µs, p99 {p99:.1f} µs over {samples} samples, "
+            f"{len(state.objects)} objects"
+        )
+
+
+def register(app: typer.Typer, bench: typer.Typer) -> None:
+    """Add ``bench predictor``."""
+    bench.command("predictor")(bench_predictor)

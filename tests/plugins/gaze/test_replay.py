@@ -1,0 +1,58 @@
+"""The ``replay`` gaze source plays a session folder in (scaled) real time, samples and events."""
+
+from __future__ import annotations
+
+import threading
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from predictor_sessions import make_session
+
+from gazeintent.plugins.gaze.replay import ReplayGaze
+from gazeintent.roles import PluginContext
+from gazeintent.sessions import SessionFormatError, write_session
+
+
+class Collect:
+    def __init__(self) -> None:
+        self.samples: list[dict[str, Any]] = []
+        self.events: list[dict[str, Any]] = []
+
+    def gaze(self, **kw: Any) -> None:
+        self.samples.append(kw)
+
+    def task_event(self, **kw: Any) -> None:
+        self.events.append(kw)
+
+    def handle_pose(self, **kw: Any) -> None:
+        pass
+
+
+def test_replays_every_sample_and_event_in_order(tmp_path: Path) -> None:
+    s = make_session(3, n_episodes=1, loss=0.2)
+    folder = write_session(s, tmp_path / "s")
+    src = ReplayGaze(ReplayGaze.Params(session=folder, speed=200.0), PluginContext(node="gaze"))
+    assert src.objects == s.objects
+    out = Collect()
+    src.run(out, threading.Event())  # type: ignore[arg-type]
+    assert src.finished()
+    assert [g["t_device"] for g in out.samples] == s.gaze_t_s.tolist()
+    assert [g["valid"] for g in out.samples] == s.gaze_valid.tolist()
+    assert all(np.isnan(g["x_mm"]) for g in out.samples if not g["valid"])
+    assert [(e["action"], e["object"]) for e in out.events] == [(e.action, e.object) for e in s.events]
+
+
+def test_stop_ends_the_replay(tmp_path: Path) -> None:
+    folder = write_session(make_session(4, n_episodes=1), tmp_path / "s")
+    src = ReplayGaze(ReplayGaze.Params(session=folder, loop=True), PluginContext(node="gaze"))
+    stop = threading.Event()
+    stop.set()
+    src.run(Collect(), stop)  # type: ignore[arg-type]
+    assert src.samples_sent <= 1
+
+
+def test_a_broken_session_is_reported_at_construction(tmp_path: Path) -> None:
+    with pytest.raises(SessionFormatError, match="is missing"):
+        ReplayGaze(ReplayGaze.Params(session=tmp_path), PluginContext(node="gaze"))
