@@ -65,7 +65,7 @@ def bench_predictor(
     ] = 3000,
     rate_hz: Annotated[float, typer.Option(help="Gaze sample rate, Hz.")] = 75.0,
     stock: Annotated[int, typer.Option(min=1, help="Stock pieces on display (objects = 24 + stock).")] = 4,
-    as_json: Annotated[bool, typer.Option("--json", help="Print JSON.")] = True,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON (default: one line of text).")] = False,
 ) -> None:
     """Time one online update (VAP + SVM for all candidates) per gaze sample; print percentiles in µs."""
     from gazeintent.plugins.predictors import gazeintent_predictors

@@ -36,7 +36,7 @@ FloatArray = npt.NDArray[np.float64]
 _BLOCK_ROWS = 8192
 
 
-def _flush_subnormal(a: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
+def _flush_subnormal(a: npt.NDArray[Any]) -> npt.NDArray[Any]:
     """Set float32 values below 1e-30 in magnitude to 0 (a copy).
 
     Attention far from an object underflows to subnormal numbers in single precision, and

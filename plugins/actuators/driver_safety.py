@@ -62,8 +62,10 @@ class SafetyParams(PluginParams):
         (goal = present position first); false keeps torque off until the driver is reopened.
     :param crouch_on_close: ``close`` drives to the crouch before turning torque off.
     :param handle_signals: turn torque off on SIGINT/SIGTERM (then run the previous handler).
-    :param signal_action: ``torque_off`` (at once) or ``crouch_then_off`` (the tick thread drives to the
-        crouch first, for at most ``crouch_timeout_s``; a second signal turns torque off at once).
+    :param signal_action: ``crouch_then_off`` (default: the tick thread drives to the crouch first, for
+        at most ``crouch_timeout_s``, as ``gazeintent run`` shuts down; a second signal turns torque off
+        at once) or ``torque_off`` (at once). Without a tick thread, or when the previous handler would
+        end the process, a signal always turns torque off at once.
     :param max_failed_ticks: consecutive failed ticks after which the link counts as lost.
     :param retry_s: time between reconnection attempts while the link is lost, s.
     """
@@ -71,14 +73,14 @@ class SafetyParams(PluginParams):
     rate_hz: float = Field(default=100.0, gt=0.0, le=2000.0)
     tick_thread: bool = True
     watchdog_s: float = Field(default=0.5, gt=0.0)
-    crouch_timeout_s: float = Field(default=3.0, ge=0.0)
+    crouch_timeout_s: float = Field(default=1.0, ge=0.0)
     crouch_tolerance_rad: float = Field(default=0.02, gt=0.0)
     max_velocity_rad_s: float | None = Field(default=None, gt=0.0)
     limit_margin_rad: float = Field(default=0.0, ge=0.0)
     rearm_on_command: bool = True
     crouch_on_close: bool = True
     handle_signals: bool = True
-    signal_action: Literal["torque_off", "crouch_then_off"] = "torque_off"
+    signal_action: Literal["torque_off", "crouch_then_off"] = "crouch_then_off"
     max_failed_ticks: int = Field(default=3, ge=1)
     retry_s: float = Field(default=0.5, gt=0.0)
 
@@ -571,6 +573,9 @@ class GuardedDriver(MotorDriver):
         self._prev_handlers.clear()
 
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
+        if self._closed:  # closed from another thread, which cannot uninstall a handler: pass it on
+            self._chain(signum, frame, restore=True)
+            return
         name = signal.Signals(signum).name
         gov = self._governor
         threaded = self._thread is not None and self._thread.is_alive()

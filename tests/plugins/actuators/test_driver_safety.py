@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import os
 import signal
+import threading
 import time
 from types import FrameType
 from typing import Any
@@ -207,5 +208,27 @@ def test_signal_can_crouch_first_when_the_process_lives_on() -> None:
         assert not drv.torque_enabled
         np.testing.assert_allclose(drv.present, crouch, atol=0.03)
         drv.close()
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def test_closed_from_another_thread_the_handler_only_passes_signals_on() -> None:
+    seen: list[int] = []
+
+    def previous(signum: int, frame: FrameType | None) -> None:
+        seen.append(signum)
+
+    old = signal.signal(signal.SIGTERM, previous)
+    try:
+        drv, _ = mock(handle_signals=True)
+        joints, crouch = robot_joints()
+        drv.open(joints, crouch)
+        closer = threading.Thread(target=drv.close)
+        closer.start()
+        closer.join()
+        assert signal.getsignal(signal.SIGTERM) == drv._on_signal  # only the main thread may uninstall it
+        os.kill(os.getpid(), signal.SIGTERM)
+        assert seen == [signal.SIGTERM]
+        assert signal.getsignal(signal.SIGTERM) is previous
     finally:
         signal.signal(signal.SIGTERM, old)

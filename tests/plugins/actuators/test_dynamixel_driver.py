@@ -296,7 +296,7 @@ def test_port_closed_mid_run_is_reported_and_the_driver_reconnects(
 
 def test_sigint_turns_the_servos_torque_off(bus: DxlBus) -> None:
     joints, crouch = robot_joints()
-    drv, _ = driver(bus, fake_clock=False, tick_thread=True, handle_signals=True)
+    drv, _ = driver(bus, fake_clock=False, tick_thread=True, handle_signals=True, signal_action="torque_off")
     drv.open(joints, crouch)
     assert all(s.torque_on for s in bus.servos.values())
     with pytest.raises(KeyboardInterrupt):
@@ -310,7 +310,9 @@ def test_sigterm_turns_the_servos_torque_off_then_runs_the_previous_handler(bus:
     old = signal.signal(signal.SIGTERM, lambda signum, frame: seen.append(signum))
     try:
         joints, crouch = robot_joints()
-        drv, _ = driver(bus, fake_clock=False, tick_thread=True, handle_signals=True)
+        drv, _ = driver(
+            bus, fake_clock=False, tick_thread=True, handle_signals=True, signal_action="torque_off"
+        )
         drv.open(joints, crouch)
         assert all(s.torque_on for s in bus.servos.values())
         os.kill(os.getpid(), signal.SIGTERM)
@@ -390,3 +392,28 @@ def test_gazeintent_run_drives_the_emulated_servos(bus: DxlBus) -> None:
     present = np.array([ticks_to_rad(bus.servo(i).present_ticks) for i in IDS])
     np.testing.assert_allclose(present, crouch, atol=0.03)  # no intent: the robot crouched
     assert not any(s.torque_on for s in bus.servos.values())  # and the run left torque off
+
+
+def test_sigterm_by_default_crouches_the_servos_then_turns_torque_off(bus: DxlBus) -> None:
+    seen: list[int] = []
+    old = signal.signal(signal.SIGTERM, lambda signum, frame: seen.append(signum))
+    try:
+        joints, crouch = robot_joints()
+        drv, _ = driver(bus, fake_clock=False, tick_thread=True, handle_signals=True)
+        drv.open(joints, crouch)
+        away = crouch + 0.2
+        deadline = time.monotonic() + 5.0
+        while not np.allclose(drv.read().q, away, atol=0.05) and time.monotonic() < deadline:
+            drv.write(away)
+            time.sleep(0.01)
+        os.kill(os.getpid(), signal.SIGTERM)
+        assert seen == [signal.SIGTERM]
+        deadline = time.monotonic() + 5.0
+        while any(s.torque_on for s in bus.servos.values()) and time.monotonic() < deadline:
+            drv.write(away)  # later commands neither cancel the crouch nor re-arm torque
+            time.sleep(0.01)
+        assert not any(s.torque_on for s in bus.servos.values())
+        np.testing.assert_allclose(drv.read().q, crouch, atol=0.05)
+        drv.close()
+    finally:
+        signal.signal(signal.SIGTERM, old)
