@@ -114,10 +114,14 @@ class Runtime:
             return BehaviourNode(bus, beh, c.behaviour.plugin, tick_hz=c.behaviour.tick_hz)
         if kind == "actuator":
             a = c.actuator
+            kin_params = dict(a.kinematics_params)
+            # a per-command velocity limit needs the command period: the control loop's, unless given
+            if "command_period_s" in self.host.get("kinematics", a.kinematics).cls.Params.model_fields:
+                kin_params.setdefault("command_period_s", 1.0 / a.rate_hz)
             kin = self.host.create(
                 "kinematics",
                 a.kinematics,
-                a.kinematics_params,
+                kin_params,
                 self._context("actuator"),
                 "[actuator] kinematics_params",
             )

@@ -116,4 +116,6 @@ class ActuatorNode(Node):
             "commands": self._cmd.published,
             "unreachable": self.unreachable,
             "driver_faults": self.driver_faults,
+            "kinematics": self.kinematics.stats(),
+            "driver": self.driver.stats(),
         }
