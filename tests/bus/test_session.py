@@ -7,7 +7,7 @@ from collections.abc import Iterator
 
 import pytest
 import zenoh
-from bus_fixtures import peer_pair, wait_for
+from bus_fixtures import drain_until, peer_pair, repeat_until, wait_for
 
 from gazeintent.bus.codec import encode, encoding_for
 from gazeintent.bus.session import Bus, BusError, Inbox, zenoh_config
@@ -28,10 +28,6 @@ def _gaze(i: int) -> dict[str, object]:
     return {"t_device": float(i), "t_host": time.time(), "x_mm": 1.0, "y_mm": 2.0, "valid": True}
 
 
-def _pump(inbox: Inbox, until: object, timeout_s: float = 5.0) -> bool:
-    return wait_for(lambda: inbox.drain(0.01) >= 0 and bool(until()), timeout_s)  # type: ignore[operator]
-
-
 def test_default_config_is_a_quiet_peer() -> None:
     conf = zenoh_config(BusConfig())
     text = str(conf)
@@ -45,11 +41,11 @@ def test_typed_messages_cross_two_peers(peers: tuple[Bus, Bus]) -> None:
     got: list[GazeSample] = []
     b.subscribe(GAZE, inbox, got.append)
     pub = a.publisher(GAZE, "gaze")
-    assert wait_for(lambda: (pub.publish(**_gaze(0)), inbox.drain(0.05), bool(got))[-1])
+    assert repeat_until(lambda: (pub.publish(**_gaze(0)), inbox.drain(0.05)), lambda: bool(got))
     n0 = len(got)
     for i in range(1, 21):
         pub.publish(**_gaze(i))
-    assert _pump(inbox, lambda: len(got) >= n0 + 20)
+    assert drain_until(inbox, lambda: len(got) >= n0 + 20)
     assert all(isinstance(m, GazeSample) for m in got)
     assert [m.header.seq for m in got[-20:]] == list(range(pub.published - 20, pub.published))
     assert b.invalid == {}
@@ -73,7 +69,9 @@ def test_garbage_and_wrong_schema_are_counted_not_fatal(peers: tuple[Bus, Bus]) 
         raw.put(b'{"header": {"schema": "gazeintent.GazeSample/1", "seq": 0, "source": "x", "stamp_ns": 0}}')
         pub.publish(**_gaze(1))
 
-    assert wait_for(lambda: (send_bad(), inbox.drain(0.05), b.invalid.get("gaze", 0) >= 3 and bool(got))[-1])
+    assert repeat_until(
+        lambda: (send_bad(), inbox.drain(0.05)), lambda: b.invalid.get("gaze", 0) >= 3 and bool(got)
+    )
     reasons = b.invalid_reasons["gaze"]
     assert reasons["not_json"] >= 1 and reasons["wrong_schema"] >= 1 and reasons["invalid"] >= 1
     assert got[-1].t_device == 1.0  # the good sample behind the bad ones still arrived
@@ -86,11 +84,11 @@ def test_gaps_in_seq_are_counted_as_drops(peers: tuple[Bus, Bus]) -> None:
     got: list[GazeSample] = []
     b.subscribe(GAZE, inbox, got.append)
     pub = a.publisher(GAZE, "gaze")
-    assert wait_for(lambda: (pub.publish(**_gaze(0)), inbox.drain(0.05), bool(got))[-1])
+    assert repeat_until(lambda: (pub.publish(**_gaze(0)), inbox.drain(0.05)), lambda: bool(got))
     last = pub.published
     skipped = GazeSample.make(seq=last + 5, source="gaze", **_gaze(9))
     pub.send(skipped)
-    assert _pump(inbox, lambda: got[-1].header.seq == last + 5)
+    assert drain_until(inbox, lambda: got[-1].header.seq == last + 5)
     assert b.dropped["gaze"] == 5
 
 
@@ -104,7 +102,7 @@ def test_late_joiner_gets_the_latched_task_state_at_once(peers: tuple[Bus, Bus])
     inbox = Inbox(b)
     got: list[TaskState] = []
     b.subscribe(TASK_STATE, inbox, got.append)  # nothing is published: the queryable answers
-    assert _pump(inbox, lambda: bool(got))
+    assert drain_until(inbox, lambda: bool(got))
     assert got[0] == state
 
 

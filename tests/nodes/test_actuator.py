@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from bus_fixtures import peer_pair, wait_for
+from bus_fixtures import drain_until, peer_pair
 
 from gazeintent.bus.session import Inbox
 from gazeintent.bus.topics import GOAL, JOINTS_COMMAND, JOINTS_STATE
@@ -28,19 +28,23 @@ def test_goal_to_joint_commands_then_crouch_and_torque_off_at_stop() -> None:
     node.start()
     try:
         crouch = kinematics.crouch()
-        assert wait_for(lambda: (inbox.drain(0.02), len(commands) > 5)[-1])
+        assert drain_until(inbox, lambda: len(commands) > 5)
         assert np.allclose(commands[-1].q, crouch, atol=1e-6)  # no goal yet: hold the crouch pose
         assert commands[-1].names == tuple(j.name for j in kinematics.joints)
         goals = probe.publisher(GOAL, "behaviour")
-        goals.publish(t=0.0, mode="follow", kind="target", object="s01", target_mm=(300.0, 250.0), reason="threshold")
-        assert wait_for(lambda: (inbox.drain(0.02), bool(commands) and not np.allclose(commands[-1].q, crouch))[-1])
-        assert wait_for(lambda: (inbox.drain(0.02), states[-1].ok and states[-1].torque_on)[-1])
+        goals.publish(
+            t=0.0, mode="follow", kind="target", object="s01", target_mm=(300.0, 250.0), reason="threshold"
+        )
+        assert drain_until(inbox, lambda: bool(commands) and not np.allclose(commands[-1].q, crouch))
+        assert drain_until(inbox, lambda: states[-1].ok and states[-1].torque_on)
         lows = np.array([j.lower_rad for j in kinematics.joints])
         highs = np.array([j.upper_rad for j in kinematics.joints])
-        assert all(np.all(np.array(c.q) >= lows - 1e-9) and np.all(np.array(c.q) <= highs + 1e-9) for c in commands)
+        assert all(
+            np.all(np.array(c.q) >= lows - 1e-9) and np.all(np.array(c.q) <= highs + 1e-9) for c in commands
+        )
         # the driver loses its link: reported on joints/state, the node keeps running
         driver.fail_link = True
-        assert wait_for(lambda: (inbox.drain(0.02), bool(states) and not states[-1].ok)[-1])
+        assert drain_until(inbox, lambda: bool(states) and not states[-1].ok)
         assert node.running
         driver.fail_link = False
     finally:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 
-from bus_fixtures import peer_pair, wait_for
+from bus_fixtures import drain_until, peer_pair, repeat_until
 
 from gazeintent.bus.session import Inbox
 from gazeintent.bus.topics import GOAL, INTENT, TASK_STATE
@@ -44,7 +44,9 @@ def test_follow_then_stale_intent_sends_crouch() -> None:
                 compute_us=1.0,
             )
 
-        assert wait_for(lambda: (send(), inbox.drain(0.02), any(g.kind == "target" for g in goals))[-1])
+        assert repeat_until(
+            lambda: (send(), inbox.drain(0.02)), lambda: any(g.kind == "target" for g in goals)
+        )
         target = next(g for g in goals if g.kind == "target")
         assert (target.object, target.target_mm, target.reason) == ("s02", (90.0, 20.0), "threshold")
         n = len(goals)
@@ -52,7 +54,7 @@ def test_follow_then_stale_intent_sends_crouch() -> None:
         inbox.drain(0.02)
         assert len(goals) == n  # no repeats while nothing changes
         # the predictor goes silent: the node's own timer notices
-        assert wait_for(lambda: (inbox.drain(0.02), goals[-1].reason == "stale_intent")[-1])
+        assert drain_until(inbox, lambda: goals[-1].reason == "stale_intent")
         assert goals[-1].kind == "crouch"
     finally:
         node.request_stop()

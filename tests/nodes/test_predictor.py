@@ -9,7 +9,7 @@ from collections.abc import Iterator
 import pytest
 import thirdparty_plugins
 import zenoh
-from bus_fixtures import peer_pair, wait_for
+from bus_fixtures import drain_until, peer_pair, wait_for
 
 from gazeintent.bus.codec import encode, encoding_for
 from gazeintent.bus.session import Bus, Inbox
@@ -38,9 +38,12 @@ def system() -> Iterator[tuple[Bus, Bus, PredictorNode, list[Intent]]]:
     state.publish(t=0.0, objects=OBJECTS, held=None, phase="pick", episode_start=0.0)
     gaze = probe.publisher(GAZE, "gaze")
     sample = {"t_host": 0.0, "x_mm": 10.0, "y_mm": 10.0, "valid": True}
-    assert wait_for(
-        lambda: (gaze.publish(t_device=time.time(), **sample), inbox.drain(0.05), bool(intents))[-1]
-    )
+
+    def send() -> None:
+        gaze.publish(t_device=time.time(), **sample)
+        inbox.drain(0.05)
+
+    assert repeat_until(send, lambda: bool(intents))
     probe._test_inbox = inbox  # type: ignore[attr-defined]
     yield node_bus, probe, node, intents
     node.request_stop()
@@ -97,7 +100,7 @@ def test_bad_gaze_is_counted_and_the_node_keeps_predicting(
         encode(_good(probe)),
         encoding=zenoh.Encoding(encoding_for(GazeSample)),
     )
-    assert wait_for(lambda: (inbox.drain(0.02), len(intents) > n)[-1])
+    assert drain_until(inbox, lambda: len(intents) > n)
     assert node.running and node.errors == 0
 
 
@@ -116,7 +119,7 @@ def test_lost_gaze_with_nan_is_a_valid_sample(system: tuple[Bus, Bus, PredictorN
     ).encode()
     n, samples = len(intents), node.samples
     _raw(probe, lost, encoding_for(GazeSample))
-    assert wait_for(lambda: (inbox.drain(0.02), node.samples > samples and len(intents) > n)[-1])
+    assert drain_until(inbox, lambda: node.samples > samples and len(intents) > n)
     assert node_bus.invalid.get("gaze", 0) == 0
     assert intents[-1].probabilities == {"s01": 0.5, "s02": 0.5} and intents[-1].top == "s01"
     assert intents[-1].predictor == "uniform" and intents[-1].compute_us >= 0

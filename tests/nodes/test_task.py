@@ -6,7 +6,7 @@ import time
 from collections.abc import Iterator
 
 import pytest
-from bus_fixtures import peer_pair, wait_for
+from bus_fixtures import drain_until, peer_pair, repeat_until, wait_for
 
 from gazeintent.bus.session import Bus, Inbox
 from gazeintent.bus.topics import TASK_EVENT, TASK_STATE
@@ -33,13 +33,13 @@ def test_late_joiner_gets_the_layout_and_events_change_it(task: tuple[TaskNode, 
     states: list[TaskState] = []
     time.sleep(0.2)
     probe.subscribe(TASK_STATE, inbox, states.append)  # after the first publication: the queryable answers
-    assert wait_for(lambda: (inbox.drain(0.02), bool(states))[-1])
+    assert drain_until(inbox, lambda: bool(states))
     first = states[0]
     assert first.phase == "pick" and first.held is None
     stock = next(o for o in first.objects if o.role == "stock" and o.state == "available")
     events = probe.publisher(TASK_EVENT, "gaze")
     events.publish(t=101.0, action="pick", object=stock.id, piece=stock.id)
-    assert wait_for(lambda: (inbox.drain(0.02), states[-1].phase == "place")[-1])
+    assert drain_until(inbox, lambda: states[-1].phase == "place")
     assert states[-1].held == stock.id and states[-1].episode_start == 101.0
     # a second pick while holding is refused: counted, state unchanged, node alive
     events.publish(t=103.0, action="pick", object="s02", piece="s02")
@@ -52,5 +52,7 @@ def test_garbage_on_task_event_is_counted(task: tuple[TaskNode, Bus]) -> None:
     node, probe = task
     key = TASK_EVENT.full_key(probe.namespace)
     # repeat until the peers' link is up and the first one arrives
-    assert wait_for(lambda: (probe.session.put(key, b"pick s01 please"), node.bus.invalid.get("task/event", 0) >= 1)[-1])
+    assert repeat_until(
+        lambda: probe.session.put(key, b"junk"), lambda: node.bus.invalid.get("task/event", 0) >= 1
+    )
     assert node.running and node.errors == 0

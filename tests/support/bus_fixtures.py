@@ -6,10 +6,10 @@ import socket
 import time
 from collections.abc import Callable
 
-from gazeintent.bus.session import Bus
+from gazeintent.bus.session import Bus, Inbox
 from gazeintent.config import BusConfig
 
-__all__ = ["free_port", "peer_pair", "wait_for"]
+__all__ = ["drain_until", "free_port", "peer_pair", "repeat_until", "wait_for"]
 
 
 def free_port() -> int:
@@ -38,3 +38,18 @@ def wait_for(condition: Callable[[], bool], timeout_s: float = 5.0, poll_s: floa
             return True
         time.sleep(poll_s)
     return condition()
+
+
+def drain_until(inbox: Inbox, condition: Callable[[], bool], timeout_s: float = 5.0) -> bool:
+    """Drain ``inbox`` (dispatching to its handlers) until ``condition`` holds or ``timeout_s`` passed."""
+    return wait_for(lambda: inbox.drain(0.02) >= 0 and condition(), timeout_s)
+
+
+def repeat_until(action: Callable[[], object], condition: Callable[[], bool], timeout_s: float = 5.0) -> bool:
+    """Do ``action`` then check ``condition``, again and again (e.g. until a new link carries traffic)."""
+
+    def step() -> bool:
+        action()
+        return condition()
+
+    return wait_for(step, timeout_s)

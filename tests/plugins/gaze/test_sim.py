@@ -79,7 +79,9 @@ def test_one_second_at_speed_20() -> None:
     assert out.poses, "handle poses flow"
     stats = source.stats()
     assert int(stats["episodes"]) >= 1 and stats["samples"] == t.size
-    assert {"placed", "episodes"} <= set(stats) and "goal_matches_intention" not in stats  # no robot goal seen
+    assert {"placed", "episodes"} <= set(
+        stats
+    ) and "goal_matches_intention" not in stats  # no robot goal seen
     assert not source.finished()
 
 
