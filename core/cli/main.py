@@ -21,7 +21,10 @@ COMMAND_MODULES: tuple[str, ...] = (
     "gazeintent.cli.topics_cmd",
     "gazeintent.cli.sim_cmd",
     # predictors (sessions, training, evaluation, benchmarks)
-    "gazeintent.cli.sessions_cmd", "gazeintent.cli.train_cmd", "gazeintent.cli.evaluate_cmd", "gazeintent.cli.bench_predictor",  # noqa: E501
+    "gazeintent.cli.sessions_cmd",
+    "gazeintent.cli.train_cmd",
+    "gazeintent.cli.evaluate_cmd",
+    "gazeintent.cli.bench_predictor",
     # actuators (benchmarks)
     "gazeintent.cli.bench_ik",
 )

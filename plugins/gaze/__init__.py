@@ -1,6 +1,7 @@
 """Built-in gaze sources: the simulated participant, session replay and real eye trackers.
 
-``sim`` stands in for a person; ``lsl`` reads any Lab Streaming Layer gaze stream; ``pupil`` reads
+``sim`` stands in for a person; ``replay`` plays a recorded session's gaze; ``lsl`` reads any
+Lab Streaming Layer gaze stream; ``pupil`` reads
 Pupil Capture's surface gaze; ``tobii`` reads Tobii Pro trackers (needs the ``tobii`` extra, imported
 only when the source runs).
 """
@@ -10,14 +11,28 @@ from __future__ import annotations
 from gazeintent import hookimpl
 from gazeintent.plugins.gaze.lsl import LslGaze
 from gazeintent.plugins.gaze.pupil import PupilGaze
+from gazeintent.plugins.gaze.replay import ReplayGaze
 from gazeintent.plugins.gaze.sim import SimulatedParticipant
 from gazeintent.plugins.gaze.tobii import TobiiGaze
 from gazeintent.roles import GazeSource
 
-__all__ = ["LslGaze", "PupilGaze", "SimulatedParticipant", "TobiiGaze", "gazeintent_gaze_sources"]
+__all__ = [
+    "LslGaze",
+    "PupilGaze",
+    "ReplayGaze",
+    "SimulatedParticipant",
+    "TobiiGaze",
+    "gazeintent_gaze_sources",
+]
 
 
 @hookimpl
 def gazeintent_gaze_sources() -> dict[str, type[GazeSource]]:
     """The gaze sources that ship with gazeintent."""
-    return {"sim": SimulatedParticipant, "lsl": LslGaze, "pupil": PupilGaze, "tobii": TobiiGaze}
+    return {
+        "sim": SimulatedParticipant,
+        "replay": ReplayGaze,
+        "lsl": LslGaze,
+        "pupil": PupilGaze,
+        "tobii": TobiiGaze,
+    }

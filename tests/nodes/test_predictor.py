@@ -9,7 +9,7 @@ from collections.abc import Iterator
 import pytest
 import thirdparty_plugins
 import zenoh
-from bus_fixtures import drain_until, peer_pair, wait_for
+from bus_fixtures import drain_until, peer_pair, repeat_until, wait_for
 
 from gazeintent.bus.codec import encode, encoding_for
 from gazeintent.bus.session import Bus, Inbox
