@@ -10,7 +10,6 @@ from typing import Annotated, Any
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from gazeintent import paper
@@ -18,6 +17,7 @@ from gazeintent.cli.common import fail, stderr
 from gazeintent.learning.evaluation import EvalConfig, EvalResult, evaluate, parse_t_prior, work_units
 from gazeintent.learning.features import PREDICTORS
 from gazeintent.learning.model_file import IntentModel, ModelFileError, load_model
+from gazeintent.progress import progress_bar
 from gazeintent.sessions import Session, SessionFormatError, load_dataset
 
 __all__ = ["evaluate_command", "register"]
@@ -145,15 +145,8 @@ def evaluate_command(
         seed=seed,
     )
     n_folds = min(folds, len({s.participant for s in sessions})) if group_by == "participant" else folds
-    with Progress(
-        TextColumn("evaluating"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=stderr,
-        disable=as_json,
-    ) as progress:
-        task = progress.add_task("evaluate", total=work_units(cfg, n_folds))
+    with progress_bar(console=stderr, disable=as_json) as progress:
+        task = progress.add_task("evaluating", total=work_units(cfg, n_folds))
         started = time.perf_counter()
         try:
             result = evaluate(sessions, cfg, advance=lambda n: progress.advance(task, n))

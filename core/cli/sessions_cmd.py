@@ -8,10 +8,10 @@ from typing import Annotated
 
 import typer
 from pydantic import ValidationError
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from gazeintent import paper
 from gazeintent.cli.common import fail, stderr
+from gazeintent.progress import progress_bar
 from gazeintent.sessions import SessionFormatError, episodes, load_session
 
 __all__ = ["register", "simulate_sessions"]
@@ -48,15 +48,8 @@ def simulate_sessions(
     except ValidationError as err:
         fail(f"simulator parameters: {err.errors()[0]['msg']}")
     total = participants * trials
-    with Progress(
-        TextColumn("simulating"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=stderr,
-        disable=as_json,
-    ) as progress:
-        task = progress.add_task("sessions", total=total)
+    with progress_bar(console=stderr, disable=as_json) as progress:
+        task = progress.add_task("simulating", total=total)
         try:
             folders = simulate_study(
                 out,

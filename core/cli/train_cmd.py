@@ -8,13 +8,13 @@ from typing import Annotated
 
 import sklearn
 import typer
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from gazeintent.cli.common import fail, stderr
 from gazeintent.learning.default_model import DEFAULT_GRID
 from gazeintent.learning.features import LEARNED
 from gazeintent.learning.model_file import save_model
 from gazeintent.learning.training import HyperGrid, train_model
+from gazeintent.progress import progress_bar
 from gazeintent.sessions import SessionFormatError, dataset_sha256, load_dataset
 from gazeintent.vap import VapParams
 
@@ -57,14 +57,8 @@ def train(
     except SessionFormatError as err:
         fail(str(err))
     hyper = HyperGrid() if grid == "full" else DEFAULT_GRID
-    with Progress(
-        TextColumn("training {task.description}"),
-        BarColumn(),
-        TimeElapsedColumn(),
-        console=stderr,
-        disable=as_json,
-    ) as progress:
-        task = progress.add_task(predictor, total=2)
+    with progress_bar(console=stderr, disable=as_json) as progress:
+        task = progress.add_task(f"training {predictor}", total=2)
         started: list[str] = []
 
         def step(label: str) -> None:

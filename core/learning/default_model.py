@@ -15,11 +15,12 @@ from pathlib import Path
 
 import sklearn
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
+from rich.progress import Progress, TaskID
 
 from gazeintent import paper
 from gazeintent.learning.model_file import IntentModel, ModelFileError, load_model, save_model
 from gazeintent.learning.training import HyperGrid, train_model
+from gazeintent.progress import progress_bar
 from gazeintent.vap import VapParams
 
 __all__ = ["DEFAULT_GRID", "default_model_path", "ensure_default_model"]
@@ -69,15 +70,7 @@ def ensure_default_model(
         preset,
     )
     console = Console(stderr=True)
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(),
-        console=console,
-        disable=not show_progress,
-        transient=False,
-    ) as progress:
+    with progress_bar(console=console, disable=not show_progress) as progress:
         sim_task = progress.add_task(
             f"simulating {participants}×{trials} trials ({preset})", total=participants * trials
         )
