@@ -66,6 +66,7 @@ class Runtime:
         self._stopped_at: float | None = None
         self._rate_mark: tuple[float, int] = (0.0, 0)
         self._gaze_hz: float | None = None
+        self.shutdown_s: float | None = None
 
     # -- building -------------------------------------------------------------------------------
 
@@ -215,6 +216,7 @@ class Runtime:
         if self.bus is not None:
             self.bus.close()
         took = time.monotonic() - begin
+        self.shutdown_s = took
         if took > SHUTDOWN_BUDGET_S:
             log.error("shutdown took %.2f s (budget %.1f s)", took, SHUTDOWN_BUDGET_S)
         return took
@@ -292,5 +294,6 @@ class Runtime:
             "unreachable_commands": get("actuator", "unreachable"),
             "driver_faults": get("actuator", "driver_faults"),
             "node_errors": {kind: s.get("errors", 0) for kind, s in stats.items()},
+            "shutdown_s": None if self.shutdown_s is None else round(self.shutdown_s, 3),
             "stats": stats,
         }
