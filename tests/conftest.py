@@ -7,6 +7,7 @@ plugins cache into a per-session folder instead of the user's ``~/.cache/gazeint
 from __future__ import annotations
 
 import os
+import signal
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -28,3 +29,15 @@ def _isolated_data_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Pat
         os.environ.pop("GAZEINTENT_DATA_DIR", None)
     else:
         os.environ["GAZEINTENT_DATA_DIR"] = previous
+
+
+@pytest.fixture
+def python_sigint() -> Iterator[None]:
+    """Python's own SIGINT handler (KeyboardInterrupt), also where the shell started us with SIGINT ignored.
+
+    A non-interactive shell starts background jobs with SIGINT ignored (CI does), and Python then keeps
+    it ignored; tests of SIGINT handling install the usual handler first.
+    """
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)

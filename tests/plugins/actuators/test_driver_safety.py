@@ -156,7 +156,7 @@ def test_sigterm_turns_torque_off_and_runs_the_previous_handler() -> None:
         signal.signal(signal.SIGTERM, old)
 
 
-def test_sigint_turns_torque_off_then_raises_keyboard_interrupt() -> None:
+def test_sigint_turns_torque_off_then_raises_keyboard_interrupt(python_sigint: None) -> None:
     drv, _ = mock(handle_signals=True)
     joints, crouch = robot_joints()
     drv.open(joints, crouch)

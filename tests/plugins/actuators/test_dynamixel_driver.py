@@ -294,7 +294,7 @@ def test_port_closed_mid_run_is_reported_and_the_driver_reconnects(
     assert not any(s.torque_on for s in bus.servos.values())
 
 
-def test_sigint_turns_the_servos_torque_off(bus: DxlBus) -> None:
+def test_sigint_turns_the_servos_torque_off(bus: DxlBus, python_sigint: None) -> None:
     joints, crouch = robot_joints()
     drv, _ = driver(bus, fake_clock=False, tick_thread=True, handle_signals=True, signal_action="torque_off")
     drv.open(joints, crouch)
