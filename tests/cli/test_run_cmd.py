@@ -76,3 +76,27 @@ def test_the_default_run_uses_the_trained_stolzenwald_model() -> None:
     summary = _summary(_run("--duration", "3", "--json"))
     assert summary["plugins"]["predictor"] == "stolzenwald"
     assert summary["intents"] > 50
+
+
+def test_nodes_split_over_two_processes_talk_over_loopback_tcp() -> None:
+    """The deployment case: the gaze node in one process, the rest in another, over tcp/127.0.0.1."""
+    from bus_fixtures import free_port
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    compute = subprocess.Popen(
+        [GAZEINTENT, "run", "--json", "--duration", "8", "--nodes", "task,predictor,behaviour,actuator",
+         "--set", "predictor.plugin=dwell", "--set", f'bus.listen=["{endpoint}"]'],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    time.sleep(2.0)
+    tracker = _run(
+        "--json", "--duration", "4", "--nodes", "gaze", "--set", f'bus.connect=["{endpoint}"]', timeout_s=60
+    )
+    out, err = compute.communicate(timeout=60)
+    assert compute.returncode == 0, err
+    gaze_side, compute_side = _summary(tracker), json.loads(out)
+    assert gaze_side["nodes"] == ["gaze"] and gaze_side["samples"] > 100
+    assert compute_side["nodes"] == ["task", "actuator", "behaviour", "predictor"]
+    # the compute process received the other process's gaze (the sim learned the layout from its task node)
+    assert compute_side["stats"]["predictor"]["samples"] > 100 and compute_side["intents"] > 50
+    assert compute_side["commands"] > 100 and compute_side["invalid"] == {}
