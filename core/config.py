@@ -25,7 +25,9 @@ __all__ = [
     "BusConfig",
     "Config",
     "ConfigError",
+    "GazeSection",
     "PluginSection",
+    "PredictorSection",
     "RunSection",
     "TaskSection",
     "apply_override",
@@ -77,6 +79,18 @@ class PluginSection(_Section):
 
     plugin: str
     params: dict[str, Any] = Field(default_factory=dict)
+
+
+class GazeSection(PluginSection):
+    """The gaze node: its gaze source plugin and params."""
+
+    plugin: str = "sim"
+
+
+class PredictorSection(PluginSection):
+    """The predictor node: its predictor plugin and params."""
+
+    plugin: str = "stolzenwald"
 
 
 class BehaviourSection(PluginSection):
@@ -138,9 +152,9 @@ class Config(_Section):
     """The whole configuration of a gazeintent process."""
 
     bus: BusConfig = Field(default_factory=BusConfig)
-    gaze: PluginSection = Field(default_factory=lambda: PluginSection(plugin="sim"))
+    gaze: GazeSection = Field(default_factory=GazeSection)
     task: TaskSection = Field(default_factory=TaskSection)
-    predictor: PluginSection = Field(default_factory=lambda: PluginSection(plugin="stolzenwald"))
+    predictor: PredictorSection = Field(default_factory=PredictorSection)
     behaviour: BehaviourSection = Field(default_factory=BehaviourSection)
     actuator: ActuatorSection = Field(default_factory=ActuatorSection)
     surface: SurfacePose = Field(default_factory=SurfacePose)

@@ -198,7 +198,8 @@ class PluginHost:
         """Build plugin ``name`` of ``role`` with ``params`` validated by its ``Params`` model.
 
         :param where: the config location of the params, for messages (e.g. ``"[predictor] params"``).
-        :raises PluginError: for an unknown plugin, an unknown key or a wrong value (naming the key).
+        :raises PluginError: for an unknown plugin, an unknown key or a wrong value (naming the key), or
+            a plugin whose constructor fails with ValueError, OSError, RuntimeError or ImportError.
         """
         info = self.get(role, name)
         try:
@@ -212,7 +213,11 @@ class PluginHost:
             allowed = ", ".join(info.cls.Params.model_fields) or "(none)"
             lines.append(f"  allowed keys: {allowed}")
             raise PluginError("\n".join(lines)) from None
-        return info.cls(validated, context)
+        try:
+            return info.cls(validated, context)
+        except (ValueError, OSError, RuntimeError, ImportError) as err:
+            # a plugin that cannot start (a missing model file, a busy port) says why, with no traceback
+            raise PluginError(f"{where}: {role} plugin {name!r} cannot start: {err}") from err
 
     # -- typed wrappers around the lifecycle hooks ------------------------------------------
 

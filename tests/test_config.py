@@ -38,6 +38,12 @@ def test_overrides_parse_toml_literals_and_plain_strings() -> None:
     assert "--set" in c.source
 
 
+def test_params_alone_keep_the_default_plugin() -> None:
+    c = load_config(None, ["predictor.params.model=model.skops", "gaze.params.preset=realistic"])
+    assert c.predictor.plugin == "stolzenwald" and c.predictor.params == {"model": "model.skops"}
+    assert c.gaze.plugin == "sim" and c.gaze.params == {"preset": "realistic"}
+
+
 def test_file_then_overrides(tmp_path: Path) -> None:
     path = tmp_path / "rig.toml"
     path.write_text(

@@ -43,6 +43,20 @@ def test_params_are_validated_and_bad_keys_named() -> None:
         host.create("behaviour", "follow", {"threshold": 3}, ctx, "[behaviour] params")
 
 
+def test_a_plugin_that_cannot_start_says_why(monkeypatch: pytest.MonkeyPatch) -> None:
+    install_fake(monkeypatch, EXTRAS)
+    monkeypatch.setenv("GAZEINTENT_LOAD_PLUGINS", thirdparty_plugins.DISTRIBUTION)
+
+    def refuse(self: object, params: object, context: object) -> None:
+        raise OSError("the tracker's port is busy")
+
+    monkeypatch.setattr(thirdparty_plugins.FixedGaze, "__init__", refuse)
+    with pytest.raises(
+        PluginError, match=r"\[gaze\] params: gaze plugin 'fixed' cannot start: the tracker's port"
+    ):
+        PluginHost().create("gaze", "fixed", {}, PluginContext(node="gaze"), "[gaze] params")
+
+
 def test_entry_point_distribution_is_loaded_when_allowed(monkeypatch: pytest.MonkeyPatch) -> None:
     install_fake(monkeypatch, EXTRAS)
     monkeypatch.setenv("GAZEINTENT_LOAD_PLUGINS", thirdparty_plugins.DISTRIBUTION)

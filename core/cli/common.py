@@ -9,6 +9,7 @@ from typing import Annotated, NoReturn
 import typer
 from rich.console import Console
 from rich.logging import RichHandler
+from rich.markup import escape
 
 from gazeintent.config import Config, ConfigError, load_config
 
@@ -40,7 +41,7 @@ SetOpt = Annotated[
 
 def fail(message: str, code: int = 2) -> NoReturn:
     """Print ``message`` for a person on stderr and exit with ``code``."""
-    stderr.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+    stderr.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
     raise typer.Exit(code)
 
 

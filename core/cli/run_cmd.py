@@ -11,6 +11,7 @@ from typing import Annotated, Any
 import typer
 from rich.console import Console
 from rich.live import Live
+from rich.markup import escape
 from rich.table import Table
 from rich.text import Text
 
@@ -24,11 +25,11 @@ __all__ = ["register", "run"]
 
 def _status_text(s: Status) -> Text:
     hz = f"{s.gaze_hz:5.1f} Hz" if s.gaze_hz is not None else "  -   Hz"
-    top = f"{s.top} p={s.top_p:.2f}" if s.top and s.top_p is not None else "-"
+    top = escape(f"{s.top} p={s.top_p:.2f}") if s.top and s.top_p is not None else "-"
     placed = "-" if s.placed is None else str(s.placed)
     return Text.from_markup(
         f"[bold]{s.elapsed_s:6.1f} s[/]  gaze {hz}  phase [cyan]{s.phase or '-'}[/]  placed {placed}  "
-        f"intent [green]{top}[/]  robot [magenta]{s.goal or '-'}[/]"
+        f"intent [green]{top}[/]  robot [magenta]{escape(s.goal or '-')}[/]"
     )
 
 
@@ -51,7 +52,7 @@ def _summary_table(summary: dict[str, Any]) -> Table:
         ("dropped (per topic)", json.dumps(summary["dropped"]) if summary["dropped"] else "none"),
     ]
     for name, value in rows:
-        table.add_row(name, "-" if value is None else str(value))
+        table.add_row(name, "-" if value is None else escape(str(value)))
     return table
 
 

@@ -70,6 +70,10 @@ def test_unknown_plugin_and_bad_key_fail_with_a_message() -> None:
     assert typo.returncode == 2 and "treshold: unknown key" in typo.stderr
     wrong = _run("--set", "bus.mode=satellite", timeout_s=60)
     assert wrong.returncode == 2 and "bus.mode" in wrong.stderr
+    missing = _run("--set", "predictor.params.model=/nonexistent/model.skops", timeout_s=60)
+    assert missing.returncode == 2 and "Traceback" not in missing.stderr
+    assert "[predictor] params: predictor plugin 'stolzenwald' cannot start" in missing.stderr
+    assert "gazeintent train" in missing.stderr
 
 
 def test_the_default_run_uses_the_trained_stolzenwald_model() -> None:
