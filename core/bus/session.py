@@ -67,14 +67,23 @@ class _Raw:
 
 
 class Inbox:
-    """A queue of raw samples filled from Zenoh threads and drained by one owner thread."""
+    """A queue of raw samples filled from Zenoh threads and drained by one owner thread.
 
-    def __init__(self, bus: Bus) -> None:
+    :param max_backlog: when this many samples wait, new samples of ``drop`` topics (gaze, intent,
+        ...) are dropped and counted in :attr:`Bus.dropped`, as Zenoh drops them under congestion;
+        samples of ``block`` topics are always kept.
+    """
+
+    def __init__(self, bus: Bus, max_backlog: int = 10_000) -> None:
         self._bus = bus
         self._queue: queue.SimpleQueue[_Raw | None] = queue.SimpleQueue()
+        self.max_backlog = max_backlog
 
     def put(self, raw: _Raw) -> None:
         """Enqueue (called on Zenoh's threads; never blocks)."""
+        if raw.topic.congestion == "drop" and self._queue.qsize() >= self.max_backlog:
+            self._bus._count_overflow(raw.topic)
+            return
         self._queue.put(raw)
 
     def wake(self) -> None:
@@ -241,6 +250,20 @@ class Bus:
         return sorted(names)
 
     # -- decoding and counting ----------------------------------------------------------------
+
+    def _count_overflow(self, topic: Topic[M]) -> None:
+        with self._count_lock:
+            self.dropped[topic.key] += 1
+            now = time.monotonic()
+            should_log = now - self._last_log.get("overflow/" + topic.key, -1e9) >= 1.0
+            if should_log:
+                self._last_log["overflow/" + topic.key] = now
+        if should_log:
+            log.warning(
+                "a node is behind on %s: dropped a sample (%d dropped so far on this topic)",
+                topic.full_key(self.namespace),
+                self.dropped[topic.key],
+            )
 
     def _decode(self, topic: Topic[M], payload: bytes, encoding: str) -> M | None:
         try:

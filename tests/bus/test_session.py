@@ -13,7 +13,7 @@ from gazeintent.bus.codec import encode, encoding_for
 from gazeintent.bus.session import Bus, BusError, Inbox, zenoh_config
 from gazeintent.bus.topics import GAZE, TASK_STATE
 from gazeintent.config import BusConfig
-from gazeintent.messages import GazeSample, Intent, TaskObject, TaskState
+from gazeintent.messages import GazeSample, Intent, TaskEvent, TaskObject, TaskState
 
 
 @pytest.fixture
@@ -115,3 +115,21 @@ def test_liveliness_tokens_show_which_nodes_are_up(peers: tuple[Bus, Bus]) -> No
 def test_unusable_endpoint_gives_a_clear_error() -> None:
     with pytest.raises(BusError, match=r"bus\.listen"):
         Bus(BusConfig(listen=("tcp/256.1.1.1:1",)))
+
+
+def test_a_node_that_falls_behind_drops_new_gaze_but_keeps_task_events() -> None:
+    from gazeintent.bus.topics import TASK_EVENT
+
+    with Bus() as bus:
+        inbox = Inbox(bus, max_backlog=5)
+        got: list[object] = []
+        bus.subscribe(GAZE, inbox, got.append)
+        bus.subscribe(TASK_EVENT, inbox, got.append)
+        gaze, events = bus.publisher(GAZE, "gaze"), bus.publisher(TASK_EVENT, "gaze")
+        for i in range(20):  # nobody drains: the backlog fills
+            gaze.publish(**_gaze(i))
+        assert wait_for(lambda: bus.dropped["gaze"] >= 15)
+        for i in range(3):  # the backlog is full, but these must not be lost
+            events.publish(t=float(i), action="rotate", piece="s01")
+        assert drain_until(inbox, lambda: sum(isinstance(m, TaskEvent) for m in got) == 3)
+        assert bus.dropped["gaze"] == 15 and sum(isinstance(m, GazeSample) for m in got) == 5
