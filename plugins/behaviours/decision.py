@@ -3,8 +3,9 @@
 While no candidate's probability reaches the threshold the robot retreats to its crouch pose.
 When the top candidate reaches it, the mode picks a target (follow: the most likely; rebel: the
 least likely; random: a uniformly random candidate). After ``max_decision_s`` in an episode
-without reaching the threshold the behaviour acts anyway, so a gap in the gaze stream cannot
-leave the robot stuck. No Intent for longer than ``stale_intent_s`` sends the robot to crouch.
+(counted from when the behaviour first saw it) without reaching the threshold, the behaviour acts
+anyway, so a gap in the gaze stream cannot leave the robot stuck. No Intent for longer than
+``stale_intent_s`` sends the robot to crouch.
 """
 
 from __future__ import annotations
@@ -50,6 +51,8 @@ class ThresholdBehaviour(Behaviour):
         self.rng = np.random.default_rng(context.seed)
         self._intent_seen_at: float | None = None
         self._last_intent: Intent | None = None
+        self._episode: tuple[float, str] | None = None
+        self._episode_seen_at = 0.0
 
     @abstractmethod
     def choose(self, probabilities: dict[str, float]) -> str:
@@ -65,6 +68,11 @@ class ThresholdBehaviour(Behaviour):
             self._intent_seen_at = now
         if state is None or state.phase == "done":
             return self._goal(now, kind="crouch", reason="no_candidates")
+        episode = (state.episode_start, state.phase)
+        if episode != self._episode:
+            # the decision time runs on this node's clock from when it first saw the episode, so clock
+            # offsets between machines (or a sped-up simulator's stamps) cannot stretch or skip it
+            self._episode, self._episode_seen_at = episode, now
         current = {o.id: o for o in candidates(state)}
         if not current:
             return self._goal(now, kind="crouch", reason="no_candidates")
@@ -81,7 +89,7 @@ class ThresholdBehaviour(Behaviour):
             return self._goal(now, kind="crouch", reason="no_candidates")
         if max(probabilities.values()) >= self.p.threshold:
             reason = "threshold"
-        elif now - state.episode_start >= self.p.max_decision_s:
+        elif now - self._episode_seen_at >= self.p.max_decision_s:
             reason = "timeout"
         else:
             return self._goal(now, kind="crouch", reason="threshold")

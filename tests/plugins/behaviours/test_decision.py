@@ -53,10 +53,21 @@ def test_follow_goes_for_the_most_likely_and_rebel_for_the_least() -> None:
 def test_below_threshold_crouches_until_the_decision_time_runs_out() -> None:
     low = {"s01": 0.3, "s02": 0.4, "s03": 0.2, "s04": 0.1}
     b = make(Follow, threshold=0.5, max_decision_s=1.3)
-    early = b.decide(10.5, intent(low), state(episode_start=10.0))
+    b.decide(10.0, intent(low), state(episode_start=3.0))  # the episode arrives (its stamp: another clock)
+    early = b.decide(10.5, intent(low), state(episode_start=3.0))
     assert (early.kind, early.reason) == ("crouch", "threshold")
-    late = b.decide(11.31, intent(low), state(episode_start=10.0))
+    late = b.decide(11.31, intent(low), state(episode_start=3.0))
     assert (late.kind, late.object, late.reason) == ("target", "s02", "timeout")
+
+
+def test_a_new_episode_restarts_the_decision_time() -> None:
+    low = {"s01": 0.3, "s02": 0.4, "s03": 0.2, "s04": 0.1}
+    b = make(Follow, threshold=0.5, max_decision_s=1.3)
+    b.decide(0.0, intent(low), state(episode_start=100.0))
+    assert b.decide(1.4, intent(low), state(episode_start=100.0)).reason == "timeout"
+    # the next episode (a later stamp) starts its own 1.3 s: back to crouch until it runs out
+    assert b.decide(1.5, intent(low), state(episode_start=101.4)).kind == "crouch"
+    assert b.decide(2.9, intent(low), state(episode_start=101.4)).reason == "timeout"
 
 
 def test_stale_intent_sends_the_robot_to_crouch() -> None:
