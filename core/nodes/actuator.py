@@ -70,11 +70,11 @@ class ActuatorNode(Node):
     def tick(self, now: float) -> None:
         self._step(now)
 
-    def _crouch_goal(self, now: float) -> MotionGoal:
-        return MotionGoal.make(source=self.kind, t=now, mode="actuator", kind="crouch", reason="shutdown")
+    def _crouch_goal(self, now: float, reason: str) -> MotionGoal:
+        return MotionGoal.make(source=self.kind, t=now, mode="actuator", kind="crouch", reason=reason)
 
     def _step(self, now: float) -> None:
-        goal = self.goal or self._crouch_goal(now)
+        goal = self.goal or self._crouch_goal(now, "stale_intent")  # no goal has arrived yet
         solution = self.kinematics.solve(goal, self.handle, self.q_cmd)
         if not solution.reachable:
             self.unreachable += 1
@@ -98,7 +98,7 @@ class ActuatorNode(Node):
         if not self._opened:
             return
         try:
-            self.goal = self._crouch_goal(time.time())
+            self.goal = self._crouch_goal(time.time(), "shutdown")
             deadline = time.monotonic() + self.crouch_s
             crouch = self.kinematics.crouch()
             while time.monotonic() < deadline:
