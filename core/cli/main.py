@@ -20,6 +20,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "gazeintent.cli.schema_cmd",
     "gazeintent.cli.topics_cmd",
     "gazeintent.cli.sim_cmd",
+    "gazeintent.cli.bench_chain",
     # predictors (sessions, training, evaluation, benchmarks)
     "gazeintent.cli.sessions_cmd",
     "gazeintent.cli.train_cmd",
