@@ -102,9 +102,14 @@ class BehaviourSection(PluginSection):
 
 
 class TaskSection(_Section):
-    """The task node: layout parameters of the block-copy task (see ``gazeintent.task.layout``)."""
+    """The task node: layout parameters of the block-copy task (see ``gazeintent.task.layout``).
+
+    :param session: start from a recorded session's ``objects.csv`` instead of a generated layout
+        (unset while the gaze source is ``replay``: the replayed session's).
+    """
 
     params: dict[str, Any] = Field(default_factory=dict)
+    session: Path | None = None
 
 
 class ActuatorSection(_Section):

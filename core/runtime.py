@@ -26,6 +26,7 @@ from gazeintent.nodes.predictor import PredictorNode
 from gazeintent.nodes.task import TaskNode
 from gazeintent.plugin_host import PluginError, PluginHost
 from gazeintent.roles import PluginContext
+from gazeintent.sessions import SessionFormatError, load_session
 from gazeintent.task import TaskLayoutParams
 
 __all__ = ["Runtime", "Status"]
@@ -87,7 +88,16 @@ class Runtime:
                 params = TaskLayoutParams.model_validate(c.task.params)
             except Exception as err:
                 raise PluginError(f"{c.source}: [task] params: {err}") from None
-            return TaskNode(bus, params, seed=c.run.seed, t0_s=time.time())
+            session = c.task.session
+            if session is None and c.gaze.plugin == "replay" and "session" in c.gaze.params:
+                session = Path(c.gaze.params["session"])  # the task starts where the replayed session did
+            objects = None
+            if session is not None:
+                try:
+                    objects = load_session(session).objects
+                except SessionFormatError as err:
+                    raise PluginError(f"{c.source}: [task] session: {err}") from None
+            return TaskNode(bus, params, seed=c.run.seed, t0_s=time.time(), objects=objects)
         if kind == "gaze":
             src = self.host.create(
                 "gaze", c.gaze.plugin, c.gaze.params, self._context("gaze"), "[gaze] params"

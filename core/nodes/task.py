@@ -12,7 +12,7 @@ from typing import Any
 
 from gazeintent.bus.session import Bus
 from gazeintent.bus.topics import TASK_EVENT, TASK_STATE
-from gazeintent.messages import TaskEvent, TaskState
+from gazeintent.messages import TaskEvent, TaskObject, TaskState
 from gazeintent.nodes.base import Node
 from gazeintent.task import BlockCopyTask, TaskLayoutParams, TaskRuleError, generate_layout
 
@@ -24,10 +24,22 @@ class TaskNode(Node):
 
     kind = "task"
 
-    def __init__(self, bus: Bus, params: TaskLayoutParams, *, seed: int | None, t0_s: float) -> None:
+    def __init__(
+        self,
+        bus: Bus,
+        params: TaskLayoutParams,
+        *,
+        seed: int | None,
+        t0_s: float,
+        objects: tuple[TaskObject, ...] | None = None,
+    ) -> None:
+        """:param objects: a given start state (a recorded session's); None: generate the layout."""
         super().__init__(bus, tick_s=0.5)
         self.plugin_name = "block-copy"
-        self.task = BlockCopyTask(generate_layout(params, seed), t0_s=t0_s)
+        if objects is None:
+            self.task = BlockCopyTask(generate_layout(params, seed), t0_s=t0_s)
+        else:  # a recorded session's start state: its events are followed as recorded
+            self.task = BlockCopyTask(objects, t0_s=t0_s, recorded=True)
         self.refused = 0
         self.applied = 0
         self.state: TaskState | None = None

@@ -57,6 +57,10 @@ class BlockCopyTask:
         Start time, s: the first pick episode begins here.
     gripper_s
         Time the virtual gripper takes to close or open, s (paper: 1.3 s).
+    recorded
+        Follow a recording (a replayed session) instead of judging live actions: ``reject`` events
+        are accepted as recorded outcomes, a ``place`` of the right kind succeeds (sessions hold no
+        rotations), and the gripper's time is not enforced (a replay may run faster).
     """
 
     def __init__(
@@ -64,6 +68,8 @@ class BlockCopyTask:
         objects: tuple[TaskObject, ...] | list[TaskObject],
         t0_s: float,
         gripper_s: float = paper.GRIPPER_S,
+        *,
+        recorded: bool = False,
     ) -> None:
         ids = [o.id for o in objects]
         if len(set(ids)) != len(ids):
@@ -78,6 +84,7 @@ class BlockCopyTask:
         self._held: str | None = held[0] if held else None
         self._held_orientation = self._objects[self._held].orientation if self._held else 0
         self.gripper_s = gripper_s
+        self.recorded = recorded
         self.t0_s = t0_s
         self._episode_start_s = t0_s
         self._busy_until_s = t0_s
@@ -215,6 +222,8 @@ class BlockCopyTask:
             event = self._place(t_s, object, piece)
         elif action == "rotate":
             event = self._rotate(t_s, piece)
+        elif action == "reject" and self.recorded:
+            event = self._place(t_s, object, piece, outcome="reject")
         elif action == "reject":
             raise TaskRuleError(
                 "'reject' is recorded by the task for a mismatched place; send 'place' instead"
@@ -226,7 +235,7 @@ class BlockCopyTask:
         return [event]
 
     def _gripper_free(self, t_s: float, action: str) -> None:
-        if t_s < self._busy_until_s:
+        if t_s < self._busy_until_s and not self.recorded:
             raise TaskRuleError(
                 f"{action} at t={t_s:.3f} s: the gripper is still moving until t={self._busy_until_s:.3f} s "
                 f"(it takes {self.gripper_s} s to open or close)"
@@ -253,7 +262,9 @@ class BlockCopyTask:
         self._end_episode(t_s)
         return RecordedEvent(t_s, "pick", object_id, object_id)
 
-    def _place(self, t_s: float, object_id: str | None, piece: str | None) -> RecordedEvent:
+    def _place(
+        self, t_s: float, object_id: str | None, piece: str | None, outcome: str | None = None
+    ) -> RecordedEvent:
         if self._held is None:
             raise TaskRuleError(f"place at t={t_s:.3f} s: nothing is held; pick a stock piece first")
         if piece is not None and piece != self._held:
@@ -267,7 +278,16 @@ class BlockCopyTask:
             raise TaskRuleError(f"place on {object_id!r}: the location is already done")
         self._gripper_free(t_s, "place")
         held = self._objects[self._held]
-        matches = held.kind == target.kind and self._held_orientation == target.orientation
+        if outcome == "reject":
+            matches = False
+        elif self.recorded:  # a recording holds no rotations: its placements are taken as they happened
+            if held.kind != target.kind:
+                raise TaskRuleError(
+                    f"place of {held.id!r} (kind {held.kind}) on {object_id!r} (kind {target.kind})"
+                )
+            matches = True
+        else:
+            matches = held.kind == target.kind and self._held_orientation == target.orientation
         if matches:
             self._objects[object_id] = target.model_copy(update={"state": "done"})
             self._objects[held.id] = held.model_copy(update={"state": "used"})

@@ -104,3 +104,22 @@ def test_nodes_split_over_two_processes_talk_over_loopback_tcp() -> None:
     # the compute process received the other process's gaze (the sim learned the layout from its task node)
     assert compute_side["stats"]["predictor"]["samples"] > 100 and compute_side["intents"] > 50
     assert compute_side["commands"] > 100 and compute_side["invalid"] == {}
+
+
+def test_replaying_a_session_follows_it_to_the_end(tmp_path: Path) -> None:
+    study = str(tmp_path / "study")
+    made = subprocess.run(
+        [GAZEINTENT, "simulate-sessions", study, "--participants", "1", "--trials", "1", "--json"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert made.returncode == 0, made.stderr
+    (session,) = [p.parent for p in (tmp_path / "study").rglob("session.json")]
+    where = f"gaze.params.session={json.dumps(str(session))}"
+    summary = _summary(
+        _run("--json", "--set", "gaze.plugin=replay", "--set", where,
+             "--set", "gaze.params.speed=25", "--set", "predictor.plugin=dwell")
+    )  # fmt: skip
+    # the task started from the session's objects and followed its events, rejects included
+    assert summary["ended"] == "done" and summary["task_done"] is True
+    assert summary["placed"] == 19 and summary["refused_events"] == 0
+    assert summary["intents"] > 100 and summary["invalid"] == {}

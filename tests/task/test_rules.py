@@ -161,3 +161,26 @@ def test_bad_start_states_are_refused() -> None:
     held = [o.model_copy(update={"state": "held"}) if o.role == "stock" else o for o in objs]
     with pytest.raises(TaskRuleError, match="at most one"):
         BlockCopyTask(held, t0_s=0.0)
+
+
+def test_a_recorded_session_is_followed_as_it_happened() -> None:
+    from gazeintent.messages import TaskObject
+
+    objects = (
+        TaskObject(id="s01", role="stock", kind=1, x_mm=10, y_mm=10, state="available", orientation=0),
+        TaskObject(id="t01", role="target", kind=1, x_mm=500, y_mm=10, state="open", orientation=3),
+        TaskObject(id="t02", role="target", kind=2, x_mm=600, y_mm=10, state="open", orientation=0),
+    )
+    task = BlockCopyTask(objects, t0_s=0.0, recorded=True)
+    assert task.apply(1.0, "pick", "s01", "s01")[0].action == "pick"
+    # a recorded reject: the piece goes back to the stock; no gripper time is enforced (fast replay)
+    assert task.apply(1.1, "reject", "t01", "s01")[0].action == "reject"
+    assert task.object("s01").state == "available"
+    task.apply(1.2, "pick", "s01", "s01")
+    # the recording holds no rotations: a place of the right kind succeeds whatever the orientation
+    assert task.apply(1.3, "place", "t01", "s01")[0].action == "place"
+    assert task.object("t01").state == "done" and task.placed == 1
+    live = BlockCopyTask(objects, t0_s=0.0)
+    live.apply(1.0, "pick", "s01", "s01")
+    with pytest.raises(TaskRuleError, match="send 'place' instead"):
+        live.apply(3.0, "reject", "t01", "s01")  # live, the task judges a placement itself
